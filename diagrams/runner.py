@@ -1,0 +1,82 @@
+"""What every ``laundry run TASK`` shares: simulating with a progress bar, and run outputs.
+
+Each run writes into its output folder ``metrics.json`` (always with ``task``, ``seed``,
+``sim_time_s``, ``wall_time_s``, ``real_time_factor``), ``replay.html`` and one PNG per
+camera image (ARCHITECTURE §10).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import Diagram
+from tqdm import tqdm
+
+from stations.scenario import Scenario
+
+
+@dataclass
+class RunTiming:
+    """Simulated and wall-clock time of one simulation."""
+
+    sim_time_s: float
+    wall_time_s: float
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    def as_metrics(self) -> dict:
+        return {
+            "sim_time_s": round(self.sim_time_s, 6),
+            "wall_time_s": round(self.wall_time_s, 4),
+            "real_time_factor": round(self.real_time_factor, 4),
+        }
+
+
+@dataclass
+class RunOutputs:
+    """Where a run's files go."""
+
+    out_dir: Path
+    files: list[Path] = field(default_factory=list)
+
+    def write_metrics(self, metrics: dict) -> Path:
+        path = self.out_dir / "metrics.json"
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(metrics, indent=2) + "\n")
+        self.files.append(path)
+        return path
+
+
+def make_simulator(diagram: Diagram, scenario: Scenario) -> Simulator:
+    """A simulator for ``diagram`` with the scenario's ``simulator_config`` applied."""
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    return simulator
+
+
+def simulate(
+    simulator: Simulator, duration_s: float, *, progress: bool = True, label: str = "sim"
+) -> RunTiming:
+    """Advances ``simulator`` by ``duration_s`` showing a progress bar on stderr."""
+    if not math.isfinite(duration_s):
+        raise ValueError("simulation_duration must be finite for a run")
+    context = simulator.get_context()
+    t0 = context.get_time()
+    simulator.Initialize()
+    chunks = max(1, min(200, math.ceil(duration_s / 0.05)))
+    start = time.perf_counter()
+    show = progress and sys.stderr.isatty()
+    bar = tqdm(total=chunks, desc=label, unit="step", disable=not show, leave=False)
+    for k in range(1, chunks + 1):
+        simulator.AdvanceTo(t0 + duration_s * k / chunks)
+        bar.update(1)
+    bar.close()
+    return RunTiming(context.get_time() - t0, time.perf_counter() - start)

@@ -1,0 +1,64 @@
+# Ironing (Estevez et al., estevez_unfolding_ironing_wild.md §4): one cobot carrying a steam
+# iron through a 6-axis force/torque sensor, an ironing board in front of it with its long
+# axis along y, and a Kinect v2 above the board.
+#
+# World frame: origin on the floor under the arm's base, +x toward the board, +z up.
+default: &default
+  simulation_duration: 4.0
+  plant_config:
+    time_step: 0.002
+    contact_model: point
+    discrete_contact_approximation: lagged
+  directives:
+    - add_model: {name: floor, file: package://laundry_station/scene/floor.sdf}
+    - add_weld: {parent: world, child: floor::__model__}
+    - add_model: {name: pedestal, file: package://laundry_station/scene/pedestal.sdf}
+    - add_weld: {parent: world, child: pedestal::__model__}
+    - add_model:
+        name: arm
+        file: package://laundry_station/arm/cobot_a0509.sdf
+        default_joint_positions:
+          joint1: [0.0]
+          joint2: [-0.35]
+          joint3: [1.9]
+          joint4: [0.0]
+          joint5: [1.6]
+          joint6: [0.0]
+    - add_weld: {parent: pedestal::top_center, child: arm::base_link}
+    - add_model: {name: iron, file: package://laundry_station/iron/iron.sdf}
+    - add_weld: {parent: arm::flange, child: iron::ft_sensor}
+    - add_model: {name: board, file: package://laundry_station/scene/ironing_board.sdf}
+    - add_weld:
+        parent: world
+        child: board::__model__
+        X_PC: {translation: [0.62, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+  model_drivers:
+    arm: !JointPositionDriver {}
+  force_torque_sensors:
+    iron: {child_frame: iron::ft_sensor}
+  cameras:
+    overhead_camera:  # Kinect v2 depth stream: 512 x 424, 70.6 x 60 deg
+      name: overhead_camera
+      width: 512
+      height: 424
+      focal: !FovDegrees {x: 70.6, y: 60.0}
+      fps: 10.0
+      z_near: 0.5
+      z_far: 4.5
+      rgb: true
+      depth: true
+      label: true
+      renderer_name: vtk
+      X_PB:
+        base_frame: world
+        translation: [0.62, 0.0, 1.95]
+        rotation: !Rpy {deg: [180, 0, 90]}
+  depth_noise:
+    overhead_camera: {sensor: kinect_v2}
+  visualization:
+    publish_contacts: false
+
+ideal_depth:
+  <<: *default
+  depth_noise:
+    overhead_camera: {sensor: kinect_v2, enabled: false}

@@ -1,0 +1,62 @@
+# Unfolding (Estevez et al., estevez_unfolding_ironing_wild.md §3): one cobot with a parallel
+# gripper, a table in front of it and an ASUS Xtion above the table.
+#
+# World frame: origin on the floor under the arm's base, +x toward the table, +z up.
+default: &default
+  simulation_duration: 4.0
+  plant_config:
+    time_step: 0.002
+    contact_model: point
+    discrete_contact_approximation: lagged
+  directives:
+    - add_model: {name: floor, file: package://laundry_station/scene/floor.sdf}
+    - add_weld: {parent: world, child: floor::__model__}
+    - add_model: {name: pedestal, file: package://laundry_station/scene/pedestal.sdf}
+    - add_weld: {parent: world, child: pedestal::__model__}
+    - add_model:
+        name: arm
+        file: package://laundry_station/arm/cobot_a0509.sdf
+        default_joint_positions:
+          joint1: [0.0]
+          joint2: [-0.35]
+          joint3: [1.9]
+          joint4: [0.0]
+          joint5: [1.6]
+          joint6: [0.0]
+    - add_weld: {parent: pedestal::top_center, child: arm::base_link}
+    - add_model: {name: gripper, file: package://laundry_station/grippers/parallel_gripper.sdf}
+    - add_weld: {parent: arm::flange, child: gripper::mount}
+    - add_model: {name: table, file: package://laundry_station/scene/table.sdf}
+    - add_weld:
+        parent: world
+        child: table::__model__
+        X_PC: {translation: [0.75, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+  model_drivers:
+    arm: !JointPositionDriver {}
+    gripper: !GripperDriver {}
+  cameras:
+    overhead_camera:  # ASUS Xtion PRO Live: 640 x 480, 58 x 45 deg
+      name: overhead_camera
+      width: 640
+      height: 480
+      focal: !FovDegrees {x: 58.0, y: 45.0}
+      fps: 10.0
+      z_near: 0.8
+      z_far: 3.5
+      rgb: true
+      depth: true
+      label: true
+      renderer_name: vtk
+      X_PB:
+        base_frame: world
+        translation: [0.75, 0.0, 1.95]
+        rotation: !Rpy {deg: [180, 0, 90]}
+  depth_noise:
+    overhead_camera: {sensor: asus_xtion}
+  visualization:
+    publish_contacts: false
+
+ideal_depth:
+  <<: *default
+  depth_noise:
+    overhead_camera: {sensor: asus_xtion, enabled: false}

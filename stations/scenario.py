@@ -1,0 +1,184 @@
+"""Scenarios: the typed description of one station, loaded from YAML.
+
+A scenario follows Drake's ``examples/hardware_sim/hardware_sim.py``: simulation and plant
+settings, Drake ``ModelDirective``\\ s, one driver per actuated model instance, cameras,
+LCM buses and visualisation; plus what this project adds (force/torque sensors, depth noise,
+garments). Files live in ``models/scenarios/*.scenarios.yaml``; each is a map of named
+scenarios that share pieces through YAML anchors.
+
+Loading is strict: an unknown key, a value of the wrong type, a missing scenario name or a
+model file that does not exist raises :class:`ScenarioError` naming the file and the key.
+"""
+
+
+import dataclasses as dc
+import math
+import typing
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.lcm import DrakeLcmParams
+from pydrake.multibody.parsing import ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.sensors import CameraConfig
+from pydrake.visualization import VisualizationConfig
+
+from stations.depth_noise import DepthNoiseParams
+from stations.drivers import GripperDriver, JointPositionDriver
+from stations.packages import resolve_package_url
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "models" / "scenarios"
+
+
+class ScenarioError(ValueError):
+    """A scenario file or text that cannot be turned into a station."""
+
+
+@dc.dataclass
+class ForceTorqueSensorConfig:
+    """A 6-axis force/torque sensor at a weld between two bodies.
+
+    The station reads Drake's reaction forces at the weld whose child frame is
+    ``child_frame`` and exports them as ``{name}.wrench`` (see ``stations.wrench``).
+    """
+
+    child_frame: str = ""  # "model::frame" on the tool side of the sensor
+
+
+@dc.dataclass
+class DepthNoiseConfig:
+    """Depth noise between one simulated depth camera and its exported port."""
+
+    sensor: str = "kinect_v2"  # kinect_v2 | asus_xtion | pico_flexx
+    enabled: bool = True
+
+
+@dc.dataclass
+class GarmentConfig:
+    """One garment of the scenario's cloth scene (consumed by the cloth model)."""
+
+    kind: str = "towel"
+    placement: str = "basket"  # basket | table | board | hanging | drum
+    count: int = 1
+
+
+@dc.dataclass
+class Scenario:
+    """Everything needed to build one station (simulated or hardware)."""
+
+    random_seed: int = 0
+    simulation_duration: float = math.inf
+    simulator_config: SimulatorConfig = dc.field(
+        default_factory=lambda: SimulatorConfig(
+            max_step_size=0.01, use_error_control=False, accuracy=1.0e-2
+        )
+    )
+    plant_config: MultibodyPlantConfig = dc.field(
+        default_factory=lambda: MultibodyPlantConfig(
+            time_step=0.002, discrete_contact_approximation="lagged", contact_model="point"
+        )
+    )
+    directives: list[ModelDirective] = dc.field(default_factory=list)
+    lcm_buses: dict[str, DrakeLcmParams] = dc.field(
+        default_factory=lambda: {"default": DrakeLcmParams(lcm_url="memq://null")}
+    )
+    model_drivers: dict[str, typing.Union[JointPositionDriver, GripperDriver]] = dc.field(  # noqa: UP007
+        default_factory=dict
+    )
+    cameras: dict[str, CameraConfig] = dc.field(default_factory=dict)
+    force_torque_sensors: dict[str, ForceTorqueSensorConfig] = dc.field(default_factory=dict)
+    depth_noise: dict[str, DepthNoiseConfig] = dc.field(default_factory=dict)
+    garments: list[GarmentConfig] = dc.field(default_factory=list)
+    visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
+
+
+def scenario_file(task: str) -> Path:
+    """The bundled scenario file of a task (``washer_loading`` or ``washer-loading``)."""
+    return SCENARIO_DIR / f"{task.replace('-', '_')}.scenarios.yaml"
+
+
+def load_scenario(
+    *,
+    filename: str | Path | None = None,
+    scenario_name: str | None = None,
+    scenario_text: str = "{}",
+) -> Scenario:
+    """Loads the named scenario of ``filename``, then applies ``scenario_text`` on top.
+
+    ``scenario_text`` is a YAML map of overrides (e.g. ``"{simulation_duration: 0.1}"``),
+    as in Drake's ``hardware_sim.py``. Raises :class:`ScenarioError` naming the file and key.
+    """
+    result = Scenario()
+    if filename is not None:
+        path = Path(filename)
+        if not path.is_file():
+            raise ScenarioError(f"scenario file not found: {path}")
+        if scenario_name is None:
+            raise ScenarioError(f"{path}: no --scenario-name given")
+        names = scenario_names(path)
+        if scenario_name not in names:
+            raise ScenarioError(
+                f"{path}: no scenario named '{scenario_name}' (has: {', '.join(names)})"
+            )
+        result = _load(path.name, filename=str(path), child_name=scenario_name, defaults=result)
+    result = _load("--scenario-text", data=scenario_text, defaults=result)
+    where = f"{filename}:{scenario_name}" if filename is not None else "--scenario-text"
+    validate_scenario(result, where)
+    return result
+
+
+def _load(where: str, **kwargs) -> Scenario:
+    try:
+        return yaml_load_typed(schema=Scenario, retain_map_defaults=True, **kwargs)
+    except RuntimeError as e:  # Drake's YAML errors name the key; add the file.
+        raise ScenarioError(f"{where}: {e}") from None
+
+
+def scenario_names(path: Path) -> list[str]:
+    """The named scenarios of a file: its top-level keys, less the ``_``-prefixed pieces."""
+    import yaml
+
+    node = yaml.compose(Path(path).read_text())  # nodes only: Drake's !Tags need no constructor
+    if not isinstance(node, yaml.MappingNode):
+        raise ScenarioError(f"{path}: expected a map of named scenarios at the top level")
+    return [key.value for key, _ in node.value if not str(key.value).startswith("_")]
+
+
+def validate_scenario(scenario: Scenario, where: str) -> None:
+    """Checks what YAML typing cannot: model files exist, drivers and sensors name models."""
+    model_names = set()
+    for i, directive in enumerate(scenario.directives):
+        if directive.add_model is not None:
+            model_names.add(directive.add_model.name)
+            url = directive.add_model.file
+            try:
+                resolve_package_url(url)
+            except FileNotFoundError as e:
+                raise ScenarioError(f"{where}: directives[{i}].add_model.file: {e}") from None
+    for name in scenario.model_drivers:
+        if name not in model_names:
+            raise ScenarioError(
+                f"{where}: model_drivers.{name}: no model named '{name}' in the directives"
+            )
+    for name, sensor in scenario.force_torque_sensors.items():
+        model = sensor.child_frame.split("::")[0]
+        if model not in model_names:
+            raise ScenarioError(
+                f"{where}: force_torque_sensors.{name}.child_frame: no model '{model}'"
+            )
+    for name, noise in scenario.depth_noise.items():
+        if name not in scenario.cameras:
+            raise ScenarioError(f"{where}: depth_noise.{name}: no camera named '{name}'")
+        if noise.sensor not in DepthNoiseParams.SENSORS:
+            raise ScenarioError(
+                f"{where}: depth_noise.{name}.sensor: unknown sensor '{noise.sensor}' "
+                f"(known: {', '.join(DepthNoiseParams.SENSORS)})"
+            )
+    for name, camera in scenario.cameras.items():
+        if camera.name != name:
+            raise ScenarioError(
+                f"{where}: cameras.{name}.name is '{camera.name}'; it must equal the key"
+            )
+    if not scenario.simulation_duration > 0:
+        raise ScenarioError(f"{where}: simulation_duration must be > 0")

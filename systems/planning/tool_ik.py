@@ -1,0 +1,89 @@
+"""Inverse kinematics for a tool frame: reach a point with the tool's approach axis set.
+
+Built on Drake's ``InverseKinematics``: position constraint on the tool point, the angle
+between the tool's +z (approach) axis and a desired world direction below a tolerance, and a
+quadratic cost ‖q − q_seed‖² that keeps the solution near the seed (the current or home
+configuration), solved with Drake's default NLP solver (SNOPT or IPOPT).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, ModelInstanceIndex
+from pydrake.solvers import Solve
+from pydrake.systems.framework import Context
+
+
+@dataclass(frozen=True)
+class ToolIkResult:
+    """The arm's joint positions for a tool target, or why there are none."""
+
+    q: np.ndarray | None
+    success: bool
+    reason: str = ""
+
+
+def solve_tool_ik(
+    plant: MultibodyPlant,
+    context: Context,
+    arm: ModelInstanceIndex,
+    tool_frame: Frame,
+    p_WT: np.ndarray,
+    approach_W: np.ndarray,
+    *,
+    position_tolerance_m: float = 1e-3,
+    angle_tolerance_rad: float = np.radians(2.0),
+    restarts: int = 12,
+) -> ToolIkResult:
+    """Joint positions of ``arm`` that put ``tool_frame``'s origin at ``p_WT`` with its +z
+    axis within ``angle_tolerance_rad`` of ``approach_W``.
+
+    Only ``arm``'s joints move; every other position stays as in ``context``. The seed is
+    ``arm``'s positions in ``context`` (the plant's own context); ``restarts`` further seeds drawn
+    uniformly within the joint limits (clipped to ±π, a fixed random sequence) are tried too,
+    and the solution nearest the seed is returned: a local solver alone often lands on a far
+    branch.
+    """
+    p_WT = np.asarray(p_WT, dtype=float).reshape(3)
+    approach_W = np.asarray(approach_W, dtype=float).reshape(3)
+    if not np.all(np.isfinite(p_WT)) or np.linalg.norm(approach_W) < 1e-9:
+        raise ValueError(f"solve_tool_ik: bad target p_WT={p_WT}, approach_W={approach_W}")
+    ik = InverseKinematics(plant, context, with_joint_limits=True)
+    q_all = ik.q()
+    q0 = plant.GetPositions(context)
+    prog = ik.get_mutable_prog()
+    mask = np.zeros(plant.num_positions())
+    plant.SetPositionsInArray(arm, np.ones(plant.num_positions(arm)), mask)
+    arm_positions = mask > 0.5
+    for i in np.flatnonzero(~arm_positions):
+        prog.AddBoundingBoxConstraint(q0[i], q0[i], q_all[i])
+    tol = np.full(3, position_tolerance_m)
+    ik.AddPositionConstraint(tool_frame, np.zeros(3), plant.world_frame(), p_WT - tol, p_WT + tol)
+    ik.AddAngleBetweenVectorsConstraint(
+        tool_frame, np.array([0.0, 0.0, 1.0]), plant.world_frame(), approach_W, 0.0,
+        angle_tolerance_rad,
+    )
+    idx = np.flatnonzero(arm_positions)
+    prog.AddQuadraticErrorCost(np.eye(len(idx)), q0[idx], q_all[idx])
+    rng = np.random.default_rng(0)
+    lower = np.clip(plant.GetPositionLowerLimits(), -np.pi, np.pi)
+    upper = np.clip(plant.GetPositionUpperLimits(), -np.pi, np.pi)
+    best, reason = None, "no seed tried"
+    for attempt in range(restarts + 1):
+        seed = q0.copy()
+        if attempt > 0:
+            seed[idx] = rng.uniform(lower[idx], upper[idx])
+        result = Solve(prog, seed)
+        if not result.is_success():
+            reason = f"{result.get_solver_id().name()}: {result.get_solution_result()}"
+            continue
+        q = result.GetSolution(q_all)
+        if best is None or np.linalg.norm(q[idx] - q0[idx]) < np.linalg.norm(best[idx] - q0[idx]):
+            best = q
+    if best is None:
+        return ToolIkResult(None, False, f"IK failed from {restarts + 1} seeds ({reason})")
+    return ToolIkResult(plant.GetPositionsFromArray(arm, best), True)

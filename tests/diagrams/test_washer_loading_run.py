@@ -1,0 +1,57 @@
+"""`laundry run washer-loading`: the first main job, its outputs and the browser check."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import pytest
+
+from diagrams.cli import main
+from diagrams.replay import screenshot_replay
+
+METRIC_KEYS = {"task", "seed", "sim_time_s", "wall_time_s", "real_time_factor", "garments",
+               "attempts", "complete", "partial", "fell", "recoveries", "garments_left",
+               "all_loaded"}
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("washer_loading")
+    status = main(["run", "washer-loading", "--out", str(out), "--no-progress",
+                   "--scenario-text", "{simulation_duration: 2.0}"])
+    assert status == 0
+    return out
+
+
+def test_run_writes_metrics_replay_and_camera_pictures(run_dir):
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    assert metrics.keys() >= METRIC_KEYS
+    assert metrics["task"] == "washer-loading"
+    assert metrics["sim_time_s"] == pytest.approx(2.0)
+    assert metrics["real_time_factor"] == pytest.approx(
+        metrics["sim_time_s"] / metrics["wall_time_s"], rel=0.01)
+    html = (run_dir / "replay.html").read_text()
+    assert "<html" in html.lower() and len(html) > 10_000
+    for camera in ("overhead_camera", "drum_camera", "floor_camera"):
+        picture = cv2.imread(str(run_dir / f"{camera}_rgb.png"))
+        assert picture is not None and picture.std() > 5
+    assert cv2.imread(str(run_dir / "overhead_camera_depth.png")) is not None
+
+
+def test_replay_draws_the_station_in_a_browser(run_dir):
+    png = screenshot_replay(run_dir / "replay.html", run_dir / "replay_screenshot.png")
+    picture = cv2.imread(str(png))
+    assert picture is not None
+    assert picture.std() > 10, "the canvas is blank"
+    b, g, r = (picture[..., i].astype(int) for i in range(3))
+    orange = (r > 170) & (g > 50) & (g < 170) & (b < 90) & (r - g > 60)
+    assert orange.sum() > 300, f"the arm's orange covers only {orange.sum()} pixels"
+
+
+def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
+    assert main(["run", "washer-loading", "--scenario-name", "nope", "--out",
+                 str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "nope" in err
+    assert main(["run", "ironing", "--out", str(tmp_path)]) == 2
