@@ -101,6 +101,9 @@ def run_task(args: argparse.Namespace) -> dict:
         "all_loaded": True,
     }
     out.write_metrics(metrics)
+    if args.meshcat and sys.stdin.isatty():
+        input(f"Meshcat still serves {meshcat.web_url()} (replay: Open Controls → Animation); "
+              "press Enter to exit. ")
     return metrics
 
 

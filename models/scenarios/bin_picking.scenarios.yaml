@@ -34,6 +34,11 @@ default: &default
         X_PC: {translation: [0.70, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
     - add_model: {name: basket, file: package://laundry_station/scene/laundry_basket.sdf}
     - add_weld: {parent: table::top_center, child: basket::__model__}
+    # An arm never collides with itself or the tool it carries.
+    - add_collision_filter_group:
+        name: arm_and_gripper
+        members: [arm::base_link, arm::link1, arm::link2, arm::link3, arm::link4, arm::link5, arm::link6, gripper::body, gripper::left_finger, gripper::right_finger]
+        ignored_collision_filter_groups: [arm_and_gripper]
   model_drivers:
     arm: !JointPositionDriver {}
     gripper: !GripperDriver {}

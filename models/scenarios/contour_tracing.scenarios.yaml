@@ -57,6 +57,16 @@ default: &default
         name: hanging_gripper
         file: package://laundry_station/grippers/hanging_gripper.sdf
     - add_weld: {parent: hanging_rotator::tool_mount, child: hanging_gripper::mount}
+    # An arm never collides with itself or the tool it carries.
+    - add_collision_filter_group:
+        name: tracing_arm_and_hand
+        members: [tracing_arm::base_link, tracing_arm::link1, tracing_arm::link2, tracing_arm::link3, tracing_arm::link4, tracing_arm::link5, tracing_arm::link6, tracing_gripper::body, tracing_gripper::moving_finger]
+        ignored_collision_filter_groups: [tracing_arm_and_hand]
+    # An arm never collides with itself or the tool it carries.
+    - add_collision_filter_group:
+        name: hanging_arm_and_hand
+        members: [hanging_arm::base_link, hanging_arm::link1, hanging_arm::link2, hanging_arm::link3, hanging_arm::link4, hanging_arm::link5, hanging_arm::link6, hanging_rotator::base, hanging_rotator::rotor, hanging_gripper::body, hanging_gripper::left_finger, hanging_gripper::right_finger]
+        ignored_collision_filter_groups: [hanging_arm_and_hand]
   model_drivers:
     tracing_arm: !JointPositionDriver {}
     hanging_arm: !JointPositionDriver {}

@@ -32,6 +32,11 @@ default: &default
         parent: world
         child: board::__model__
         X_PC: {translation: [0.62, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+    # An arm never collides with itself or the tool it carries.
+    - add_collision_filter_group:
+        name: arm_and_iron
+        members: [arm::base_link, arm::link1, arm::link2, arm::link3, arm::link4, arm::link5, arm::link6, iron::iron_body]
+        ignored_collision_filter_groups: [arm_and_iron]
   model_drivers:
     arm: !JointPositionDriver {}
   force_torque_sensors:

@@ -31,6 +31,11 @@ default: &default
         parent: world
         child: table::__model__
         X_PC: {translation: [0.75, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+    # An arm never collides with itself or the tool it carries.
+    - add_collision_filter_group:
+        name: arm_and_gripper
+        members: [arm::base_link, arm::link1, arm::link2, arm::link3, arm::link4, arm::link5, arm::link6, gripper::body, gripper::left_finger, gripper::right_finger]
+        ignored_collision_filter_groups: [arm_and_gripper]
   model_drivers:
     arm: !JointPositionDriver {}
     gripper: !GripperDriver {}

@@ -219,14 +219,14 @@ def _material(parent: ET.Element, rgba: Rgba) -> None:
 def _link_element(model_el: ET.Element, link: Link) -> None:
     el = ET.SubElement(model_el, "link", name=link.name)
     ET.SubElement(el, "pose").text = pose_text(link.X_ML)
-    mass, p, I = central_inertia(link)
+    mass, p, inertia_cm = central_inertia(link)
     inertial = ET.SubElement(el, "inertial")
     ET.SubElement(inertial, "pose").text = " ".join(_num(v) for v in (*p, 0, 0, 0))
     ET.SubElement(inertial, "mass").text = _num(round(mass, 6))
     inertia = ET.SubElement(inertial, "inertia")
     for tag, (i, j) in (("ixx", (0, 0)), ("ixy", (0, 1)), ("ixz", (0, 2)),
                         ("iyy", (1, 1)), ("iyz", (1, 2)), ("izz", (2, 2))):
-        ET.SubElement(inertia, tag).text = _sig(I[i, j])
+        ET.SubElement(inertia, tag).text = _sig(inertia_cm[i, j])
     for part in link.parts:
         if part.visual:
             v = ET.SubElement(el, "visual", name=f"{part.name}_visual")

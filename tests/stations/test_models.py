@@ -116,12 +116,16 @@ class Station:
         self.plant.SetPositions(self.plant_context, self.instance, np.asarray(q, float))
 
     def distances(self, p_WQ) -> dict[str, float]:
-        """Signed distance from p_WQ to every collision geometry (name -> distance)."""
+        """Signed distance from p_WQ to the collision geometries, by name (the nearest of
+        those sharing a name, e.g. both fingers' ``pad_collision``)."""
         query = self.scene_graph.get_query_output_port().Eval(
             self.scene_graph.GetMyContextFromRoot(self.context))
         inspector = query.inspector()
-        return {inspector.GetName(d.id_G): d.distance
-                for d in query.ComputeSignedDistanceToPoint(np.asarray(p_WQ, float), 10.0)}
+        result: dict[str, float] = {}
+        for d in query.ComputeSignedDistanceToPoint(np.asarray(p_WQ, float), 10.0):
+            name = inspector.GetName(d.id_G)
+            result[name] = min(d.distance, result.get(name, math.inf))
+        return result
 
     def clearance(self, p_WQ) -> float:
         return min(self.distances(p_WQ).values())
@@ -303,8 +307,8 @@ def test_parallel_gripper_wsg_convention(model: str):
     p = X_WG.translation()
     np.testing.assert_allclose(X_WG.rotation().matrix(), np.eye(3), atol=1e-12)
     assert station.clearance(p) == pytest.approx(0.03, abs=1e-6)
-    d = station.distances(p + [0.031, 0, 0])
-    assert d[f"{model}::pad_collision"] < 0 or min(d.values()) < 0
+    assert station.clearance(p + np.array([0.031, 0, 0])) < 0  # in the right pad
+    assert station.clearance(p - np.array([0.031, 0, 0])) < 0  # in the left pad
     # Closed, the pads meet at grasp_center.
     station.set_q([0, 0])
     assert station.clearance(p) == pytest.approx(0.0, abs=1e-9)
@@ -359,10 +363,11 @@ def test_tracing_gripper_stroke_camera_and_panel():
     # grasp_center (pinch point) is on the panel face; the moving pad closes onto it.
     p_G = station.X_WF("grasp_center").translation()
     np.testing.assert_allclose(p_G, p_hit, atol=1e-9)
-    assert station.distances(p_G - [0.0005, 0, 0])[panel] < 0
-    assert station.distances(p_G + [0.0005, 0, 0])["tracing_gripper::glass_pad_collision"] < 0
+    dx = np.array([0.0005, 0, 0])
+    assert station.distances(p_G - dx)[panel] < 0
+    assert station.distances(p_G + dx)["tracing_gripper::glass_pad_collision"] < 0
     station.set_q([0.033])
-    d = station.distances(p_G + [0.0005, 0, 0])
+    d = station.distances(p_G + dx)
     assert d["tracing_gripper::glass_pad_collision"] == pytest.approx(0.0325, abs=1e-9)
     # Through the moving finger's glass pad the camera sees only the white panel, at both
     # ends of the stroke.
@@ -447,8 +452,12 @@ def test_iron_frames():
     # Soleplate ~0.25 x 0.12 m: its bottom is under points 0.12 m ahead/behind and 0.05 m
     # aside of its centre, not beyond.
     p, z = X_WP.translation(), X_WP.rotation().col(2)
+    # The pointed front (x > 0.075): 0.012 m aside is on the soleplate 0.11 m ahead of the
+    # centre, 0.025 m aside is not.
     for dx, dy, inside in ((0.12, 0, True), (-0.12, 0, True), (0, 0.055, True),
-                           (0, -0.055, True), (-0.13, 0, False), (0, 0.065, False)):
+                           (0, -0.055, True), (-0.13, 0, False), (0, 0.065, False),
+                           (0.11, 0.012, True), (0.11, -0.012, True), (0.11, 0.025, False),
+                           (0.11, -0.025, False), (0.13, 0, False)):
         q = p + X_WP.rotation() @ np.array([dx, dy, 0]) - 0.002 * z
         assert (station.clearance(q) < 0) == inside, (dx, dy)
 
@@ -498,7 +507,7 @@ def test_washer_opening_and_drum_geometry():
 
 def test_ball_dropped_at_the_door_ends_in_the_drum():
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
+    plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
     (washer,) = _parser(plant).AddModels(url="package://laundry_station/washer/washer.sdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("washer", washer))
     props = ProximityProperties()
@@ -519,7 +528,7 @@ def test_ball_dropped_at_the_door_ends_in_the_drum():
     context = plant.GetMyContextFromRoot(simulator.get_mutable_context())
     p_open = plant.GetFrameByName("drum_opening_center").CalcPoseInWorld(context).translation()
     # One ball tossed through the door centre, one at the panel below the door.
-    starts = [(p_open, [-0.5, 0, 0]), (p_open + [0.1, 0, -0.22], [-1.0, 0, 0])]
+    starts = [(p_open, [-0.5, 0, 0]), (p_open + np.array([0.1, 0, -0.22]), [-1.0, 0, 0])]
     for ball, (p, v) in zip(balls, starts, strict=True):
         plant.SetFreeBodyPose(context, ball, RigidTransform(p))
         plant.SetFreeBodySpatialVelocity(context, ball,
