@@ -1,0 +1,216 @@
+"""``GraspSelector``: the Drake system around the grasp-selection methods of this package."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context, LeafSystem, ValueProducer
+from pydrake.systems.sensors import (
+    CameraInfo,
+    ImageDepth32F,
+    ImageGrey8U,
+    ImageLabel16I,
+    ImageRgba8U,
+)
+
+from systems.grasp.cloud import Intrinsics, depth_to_points
+from systems.grasp.entropy_method import EntropyGraspParams, select_grasps_entropy
+from systems.grasp.mgac import MgacParams, select_grasps_mgac
+from systems.grasp.types import METHODS, STATUS_EMPTY_INPUT, GraspMaps, GraspResult
+from systems.grasp.wrinkledness import WrinklednessParams, select_grasps_wrinkledness
+
+Params = EntropyGraspParams | MgacParams | WrinklednessParams
+_DEFAULT_PARAMS: dict[str, Callable[[], Params]] = {
+    "entropy": EntropyGraspParams,
+    "mgac": MgacParams,
+    "wrinkledness": WrinklednessParams,
+}
+_PARAM_TYPES = {"entropy": EntropyGraspParams, "mgac": MgacParams,
+                "wrinkledness": WrinklednessParams}
+
+
+class GraspSelector(LeafSystem):
+    """Ranks grasp poses on a camera's images with one of the grasp-selection methods.
+
+    .. pydrake_system::
+
+        name: GraspSelector
+        input_ports:
+        - rgb_image
+        - depth_image
+        - X_WC
+        output_ports:
+        - grasp_candidates
+        - entropy_map
+        - convexity_map
+        - mask
+        - labels
+
+    Inputs: ``rgb_image`` (``ImageRgba8U``; only read by ``method="mgac"``), ``depth_image``
+    (``ImageDepth32F``, metres; NaN, 0 and +inf are "no return"), ``X_WC`` (``RigidTransform``,
+    the camera's pose in the world; if left unconnected, the ``X_WC`` given at construction).
+    The intrinsics are given at construction.
+
+    Outputs: ``grasp_candidates`` (``GraspResult``: the ranked ``GraspCandidate``\\ s in the
+    world frame, or the empty result with its reason — an empty bin is not an error);
+    ``entropy_map`` (``ImageDepth32F``: the method's score map — normalised weighted entropy,
+    wrinkledness / log n, or MGAC's SW-filter image in [0, 1]; NaN where not computed);
+    ``convexity_map`` (``ImageGrey8U``, 255 = convex point; entropy method only);
+    ``mask`` (``ImageGrey8U``, 255 = high-entropy area / garment clusters / cloth);
+    ``labels`` (``ImageLabel16I``: wrinkle or cluster id, 0 = none). All images have the
+    camera's size.
+
+    Everything is computed once per input change, lazily, in one cache entry whose
+    prerequisites are only the input ports the method reads; every output reads that entry.
+    The system has no state.
+    """
+
+    def __init__(
+        self,
+        camera_info: CameraInfo | Intrinsics,
+        method: str = "entropy",
+        params: Params | None = None,
+        *,
+        X_WC: RigidTransform | None = None,
+        roi: tuple[int, int, int, int] | None = None,
+    ) -> None:
+        """
+        Args:
+            camera_info: the depth (and registered colour) camera's intrinsics.
+            method: "entropy" (point-cloud paper), "mgac" (washer-loading paper) or
+                "wrinkledness" (Ramisa 2012 §II-D).
+            params: the method's parameter dataclass (default: the paper's values).
+            X_WC: the camera pose used while the ``X_WC`` port is unconnected.
+            roi: MGAC's basket region ``(row0, row1, col0, col1)`` in the image.
+
+        Raises:
+            ValueError: unknown method, parameters of another method, bad intrinsics or ROI.
+        """
+        super().__init__()
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        self._intrinsics = (
+            camera_info if isinstance(camera_info, Intrinsics)
+            else Intrinsics.from_camera_info(camera_info)
+        )
+        params = params if params is not None else _DEFAULT_PARAMS[method]()
+        if not isinstance(params, _PARAM_TYPES[method]):
+            raise ValueError(
+                f"params for method {method!r} must be {_PARAM_TYPES[method].__name__}, got "
+                f"{type(params).__name__}"
+            )
+        if roi is not None:
+            r0, r1, c0, c1 = roi
+            k = self._intrinsics
+            if not (0 <= r0 < r1 <= k.height and 0 <= c0 < c1 <= k.width):
+                raise ValueError(f"roi {roi!r} must lie inside the {k.height}×{k.width} image")
+        if X_WC is not None and not isinstance(X_WC, RigidTransform):
+            raise ValueError(f"X_WC must be a RigidTransform, got {type(X_WC).__name__}")
+        self._method = method
+        self._params = params
+        self._default_X_WC = X_WC
+        self._roi = roi
+        w, h = self._intrinsics.width, self._intrinsics.height
+        self._rgb = self.DeclareAbstractInputPort(
+            "rgb_image", AbstractValue.Make(ImageRgba8U(w, h))
+        )
+        self._depth = self.DeclareAbstractInputPort(
+            "depth_image", AbstractValue.Make(ImageDepth32F(w, h))
+        )
+        self._pose = self.DeclareAbstractInputPort("X_WC", AbstractValue.Make(RigidTransform()))
+        reads = [self._depth, self._pose] + ([self._rgb] if method == "mgac" else [])
+        empty = GraspResult.empty(method, STATUS_EMPTY_INPUT, "not computed")
+        self._cache = self.DeclareCacheEntry(
+            description="grasp selection",
+            value_producer=ValueProducer(
+                allocate=AbstractValue.Make(empty).Clone, calc=self._calc_result
+            ),
+            prerequisites_of_calc={self.input_port_ticket(p.get_index()) for p in reads},
+        )
+        ticket = {self._cache.ticket()}
+        self.DeclareAbstractOutputPort(
+            "grasp_candidates", lambda: AbstractValue.Make(empty), self._calc_candidates,
+            prerequisites_of_calc=ticket,
+        )
+        for name, image_type, calc in (
+            ("entropy_map", ImageDepth32F, self._calc_score),
+            ("convexity_map", ImageGrey8U, self._calc_convexity),
+            ("mask", ImageGrey8U, self._calc_mask),
+            ("labels", ImageLabel16I, self._calc_labels),
+        ):
+            self.DeclareAbstractOutputPort(
+                name, lambda t=image_type: AbstractValue.Make(t(w, h)), calc,
+                prerequisites_of_calc=ticket,
+            )
+
+    @property
+    def method(self) -> str:
+        return self._method
+
+    @property
+    def intrinsics(self) -> Intrinsics:
+        return self._intrinsics
+
+    # -- the one computation -----------------------------------------------------------------
+
+    def _X_WC(self, context: Context) -> RigidTransform:
+        if self._pose.HasValue(context):
+            return self._pose.Eval(context)
+        if self._default_X_WC is None:
+            raise ValueError(
+                "GraspSelector: the X_WC input port is not connected and no X_WC was given "
+                "at construction"
+            )
+        return self._default_X_WC
+
+    def _calc_result(self, context: Context, value: AbstractValue) -> None:
+        k = self._intrinsics
+        depth = self._depth.Eval(context).data[:, :, 0]
+        X_WC = self._X_WC(context)
+        if self._method == "entropy":
+            result = select_grasps_entropy(
+                depth_to_points(depth, k), X_WC=X_WC, params=self._params
+            )
+        elif self._method == "mgac":
+            rgb = self._rgb.Eval(context).data[:, :, :3]
+            result = select_grasps_mgac(
+                rgb, depth, k, X_WC=X_WC, roi=self._roi, params=self._params
+            )
+        else:
+            result = select_grasps_wrinkledness(depth, k, X_WC=X_WC, params=self._params)
+        value.set_value(result)
+
+    def _maps(self, context: Context) -> GraspMaps | None:
+        result: GraspResult = self._cache.Eval(context)
+        if result.maps is None:
+            return None
+        return result.maps.upsampled((self._intrinsics.height, self._intrinsics.width))
+
+    # -- outputs -----------------------------------------------------------------------------
+
+    def _calc_candidates(self, context: Context, value: AbstractValue) -> None:
+        value.set_value(self._cache.Eval(context))
+
+    def _calc_score(self, context: Context, value: AbstractValue) -> None:
+        maps = self._maps(context)
+        image = value.get_mutable_value()
+        image.mutable_data[:, :, 0] = np.nan if maps is None else maps.score
+
+    def _calc_convexity(self, context: Context, value: AbstractValue) -> None:
+        maps = self._maps(context)
+        value.get_mutable_value().mutable_data[:, :, 0] = (
+            0 if maps is None else np.where(maps.convexity, 255, 0)
+        )
+
+    def _calc_mask(self, context: Context, value: AbstractValue) -> None:
+        maps = self._maps(context)
+        value.get_mutable_value().mutable_data[:, :, 0] = (
+            0 if maps is None else np.where(maps.mask, 255, 0)
+        )
+
+    def _calc_labels(self, context: Context, value: AbstractValue) -> None:
+        maps = self._maps(context)
+        value.get_mutable_value().mutable_data[:, :, 0] = 0 if maps is None else maps.labels
