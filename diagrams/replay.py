@@ -4,14 +4,20 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from pydrake.geometry import Meshcat, MeshcatParams
 
 REPLAY_FPS = 30.0
 
 
-def make_meshcat() -> Meshcat:
-    """A Meshcat server that listens on localhost only (ARCHITECTURE §9)."""
-    return Meshcat(MeshcatParams(host="localhost"))
+def make_meshcat(camera_W: tuple = (-0.5, -0.9, 3.0), target_W: tuple = (0.25, 0.5, 0.5)
+                 ) -> Meshcat:
+    """A Meshcat server that listens on localhost only (ARCHITECTURE §9), its camera looking
+    from ``camera_W`` at ``target_W`` (world frame, m)."""
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    meshcat.SetCameraPose(np.asarray(camera_W, float), np.asarray(target_W, float))
+    return meshcat
 
 
 def start_recording(meshcat: Meshcat, *, live: bool) -> None:

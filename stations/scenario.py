@@ -27,6 +27,7 @@ from pydrake.visualization import VisualizationConfig
 from stations.depth_noise import DepthNoiseParams
 from stations.drivers import GripperDriver, JointPositionDriver
 from stations.packages import resolve_package_url
+from systems.cloth.garments import GARMENTS
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "models" / "scenarios"
 
@@ -54,13 +55,24 @@ class DepthNoiseConfig:
     enabled: bool = True
 
 
+PLACEMENTS = ("basket", "table", "board", "hanging")
+
+
 @dc.dataclass
 class GarmentConfig:
-    """One garment of the scenario's cloth scene (consumed by the cloth model)."""
+    """Garments of the scenario's cloth scene (see ``stations.cloth_setup``).
+
+    ``kind`` names a garment of ``systems.cloth.garments.GARMENTS``; ``placement`` is one of
+    ``PLACEMENTS``; ``folds`` (table, 0–2), ``wrinkles`` (board) and ``gripper`` (hanging:
+    the gripper holding it by a corner) apply to their placement only.
+    """
 
     kind: str = "towel"
-    placement: str = "basket"  # basket | table | board | hanging | drum
+    placement: str = "basket"
     count: int = 1
+    folds: int = 0
+    wrinkles: int = 0
+    gripper: str = ""
 
 
 @dc.dataclass
@@ -90,6 +102,7 @@ class Scenario:
     force_torque_sensors: dict[str, ForceTorqueSensorConfig] = dc.field(default_factory=dict)
     depth_noise: dict[str, DepthNoiseConfig] = dc.field(default_factory=dict)
     garments: list[GarmentConfig] = dc.field(default_factory=list)
+    cloth_time_step: float = 0.01  # s, period of the cloth model's update
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 
 
@@ -180,5 +193,12 @@ def validate_scenario(scenario: Scenario, where: str) -> None:
             raise ScenarioError(
                 f"{where}: cameras.{name}.name is '{camera.name}'; it must equal the key"
             )
+    for i, garment in enumerate(scenario.garments):
+        if garment.kind not in GARMENTS:
+            raise ScenarioError(f"{where}: garments[{i}].kind: unknown garment "
+                                f"'{garment.kind}' (known: {', '.join(GARMENTS)})")
+        if garment.placement not in PLACEMENTS:
+            raise ScenarioError(f"{where}: garments[{i}].placement: unknown placement "
+                                f"'{garment.placement}' (known: {', '.join(PLACEMENTS)})")
     if not scenario.simulation_duration > 0:
         raise ScenarioError(f"{where}: simulation_duration must be > 0")

@@ -18,6 +18,7 @@ from pydrake.systems.lcm import ApplyLcmBusConfig
 from pydrake.visualization import ApplyVisualizationConfig
 
 from stations.cameras import add_camera
+from stations.cloth_setup import add_cloth
 from stations.depth_noise import DepthNoiseParams
 from stations.drivers import (
     GripperDriver,
@@ -50,7 +51,8 @@ def make_station(
       ``{c}.body_pose_in_world``.
 
     Simulation-only ports (for benchmarks scoring against ground truth, never for the
-    algorithms): ``body_poses``, ``query_object``, ``contact_results``, ``plant_state``.
+    algorithms): ``body_poses``, ``query_object``, ``contact_results``, ``plant_state``, and
+    with garments ``cloth.positions``, ``cloth.attached``, ``cloth.ground_truth``.
 
     ``hardware=True`` is the hardware-mode issue's work and raises NotImplementedError.
     """
@@ -65,7 +67,7 @@ def make_station(
         ModelDirectives(directives=scenario.directives), plant, make_parser(plant)
     )
     plant.Finalize()
-    ApplyLcmBusConfig(scenario.lcm_buses, builder)
+    lcm_buses = ApplyLcmBusConfig(scenario.lcm_buses, builder)
 
     model_paths = {info.model_name: info.model_path for info in models}
     for name, driver in scenario.model_drivers.items():
@@ -73,6 +75,9 @@ def make_station(
             apply_joint_position_driver(name, driver, plant, model_paths[name], builder)
         elif isinstance(driver, GripperDriver):
             apply_gripper_driver(name, driver, plant, builder)
+
+    grippers = [n for n, d in scenario.model_drivers.items() if isinstance(d, GripperDriver)]
+    add_cloth(builder, scenario, plant, scene_graph, grippers, meshcat)
 
     for name, sensor in scenario.force_torque_sensors.items():
         ft = builder.AddNamedSystem(
@@ -86,7 +91,8 @@ def make_station(
         add_camera(builder, camera, plant, scene_graph, noise, seed=scenario.random_seed + i)
 
     if meshcat is not None:
-        ApplyVisualizationConfig(scenario.visualization, builder, meshcat=meshcat)
+        ApplyVisualizationConfig(scenario.visualization, builder, lcm_buses=lcm_buses,
+                                 meshcat=meshcat)
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")

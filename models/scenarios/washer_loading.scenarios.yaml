@@ -113,6 +113,10 @@ default: &default
         rotation: !Rpy {deg: [-149.53, 0, -11.31]}
   depth_noise:
     overhead_camera: {sensor: kinect_v2}
+  garments:
+    - {kind: towel, placement: basket}
+    - {kind: polo, placement: basket}
+    - {kind: t_shirt, placement: basket}  # red, on top: the replay check looks for it
   visualization:
     publish_contacts: false
 

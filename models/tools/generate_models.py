@@ -39,6 +39,10 @@ from sdf_builder import (
 
 MODELS_DIR = Path(__file__).resolve().parent.parent
 
+# The cloth model's gripper frame G (systems/cloth/grasp.py): origin at the fingertips, +y the
+# closing axis (body x), +z from the fingertips toward the palm (body -z), x along the pad width.
+R_BODY_PINCH = RotationMatrix(np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]], dtype=float))
+
 ORANGE = (0.95, 0.45, 0.05, 1.0)  # the arm; a browser test looks for this exact colour
 DARK_GREY = (0.22, 0.22, 0.24, 1.0)
 MID_GREY = (0.45, 0.45, 0.47, 1.0)
@@ -186,6 +190,7 @@ def parallel_gripper(
     frames = [
         Frame("mount", "body"),
         Frame("grasp_center", "body", X((0, 0, bz + finger_length - pad_len / 2))),
+        Frame("pinch", "body", RigidTransform(R_BODY_PINCH, [0, 0, bz + finger_length])),
     ]
     return Model(name, links, joints, frames,
                  collision_filter_groups={"gripper": [link.name for link in links]},
@@ -200,7 +205,9 @@ def wide_parallel_gripper() -> Model:
 Two-finger parallel gripper, aperture 0 - 0.10 m, 1.0 kg. Frame `mount` = back face of the
 body (welds to the arm flange; +z = approach). Fingers slide along body x with the Schunk WSG
 convention: left q in [-0.05, 0], right q in [0, 0.05], width = q_right - q_left, q = 0 closed.
-Frame `grasp_center` = midway between the finger pads (TCP), z along the approach.""")
+Frame `grasp_center` = midway between the finger pads (TCP), z along the approach. Frame
+`pinch` = the cloth model's gripper frame: at the fingertips, +y the closing axis, +z toward the
+palm.""")
 
 
 def hanging_gripper() -> Model:
@@ -274,6 +281,7 @@ def tracing_gripper() -> Model:
         Frame("mount", "body"),
         Frame("grasp_center", "body", X((0, 0, zc))),
         Frame("finger_camera", "body", RigidTransform(R_BC, [CAMERA_WD, 0, zc])),
+        Frame("pinch", "body", RigidTransform(R_BODY_PINCH, [0, 0, zc + PANEL_H / 2])),
     ]
     return Model("tracing_gripper", [body, moving], joints, frames,
                  collision_filter_groups={"gripper": ["body", "moving_finger"]},
@@ -478,10 +486,14 @@ def laundry_basket() -> Model:
              friction=PLASTIC),
     ]
     return Model("laundry_basket", [Link("laundry_basket", mass=1.5, parts=parts)],
-                 frames=[Frame("inner_floor_center", "laundry_basket", X((0, 0, b)))],
+                 frames=[Frame("inner_floor_center", "laundry_basket", X((0, 0, b))),
+                         Frame("rim_inner_min", "laundry_basket", X((-lx / 2 + w, -ly / 2 + w, h))),
+                         Frame("rim_inner_max", "laundry_basket", X((lx / 2 - w, ly / 2 - w, h)))],
                  comment=f"Open plastic laundry basket, outer {lx} x {ly} x {h} m, walls {w} m, "
                          f"bottom {b} m, 1.5 kg. Model/link frame at the bottom centre; frame "
-                         "`inner_floor_center` on the inner floor surface.")
+                         "`inner_floor_center` on the inner floor surface; frames "
+                         "`rim_inner_min` / `rim_inner_max` at opposite inner corners of the rim "
+                         "(the opening).")
 
 
 def pedestal() -> Model:

@@ -19,7 +19,7 @@ METRIC_KEYS = {"task", "seed", "sim_time_s", "wall_time_s", "real_time_factor", 
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("washer_loading")
     status = main(["run", "washer-loading", "--out", str(out), "--no-progress",
-                   "--scenario-text", "{simulation_duration: 2.0}"])
+                   "--scenario-text", "{simulation_duration: 1.0}"])
     assert status == 0
     return out
 
@@ -28,7 +28,7 @@ def test_run_writes_metrics_replay_and_camera_pictures(run_dir):
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics.keys() >= METRIC_KEYS
     assert metrics["task"] == "washer-loading"
-    assert metrics["sim_time_s"] == pytest.approx(2.0)
+    assert metrics["sim_time_s"] == pytest.approx(1.0)
     assert metrics["real_time_factor"] == pytest.approx(
         metrics["sim_time_s"] / metrics["wall_time_s"], rel=0.01)
     html = (run_dir / "replay.html").read_text()
@@ -47,6 +47,8 @@ def test_replay_draws_the_station_in_a_browser(run_dir):
     b, g, r = (picture[..., i].astype(int) for i in range(3))
     orange = (r > 170) & (g > 50) & (g < 170) & (b < 90) & (r - g > 60)
     assert orange.sum() > 300, f"the arm's orange covers only {orange.sum()} pixels"
+    red = (r > 120) & (g < 60) & (b < 60)  # the T-shirt in the basket (cloth drawn by itself)
+    assert red.sum() > 100, f"the cloth's red covers only {red.sum()} pixels"
 
 
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path):

@@ -22,6 +22,7 @@ TASKS = ["washer_loading", "ironing", "unfolding", "bin_picking", "contour_traci
 
 def _scenario(task: str, name: str = "default", *, cameras: bool = True):
     scenario = load_scenario(filename=scenario_file(task), scenario_name=name)
+    scenario.garments = []  # these tests are about the rigid station
     if not cameras:
         scenario.cameras = {}
         scenario.depth_noise = {}

@@ -1,0 +1,226 @@
+"""The scenario's garments: generate the cloth scene and wire the cloth model into a station.
+
+``garments`` entries of a scenario name a garment of the cloth library
+(``systems.cloth.garments.GARMENTS``), how many, and where they start:
+
+* ``basket``: dropped into the laundry basket and settled (``drop_into_basket``);
+* ``table``: laid flat on the table with ``folds`` folds (``lay_flat``);
+* ``board``: flat on the ironing board with ``wrinkles`` ridges (``wrinkled_on_board``);
+* ``hanging``: held by one corner in the closed ``gripper`` (``hang_by_corner``).
+
+Everything the cloth touches or is held by is read from the plant and scene graph: the
+colliders from the proximity geometry, the basket opening from the basket's ``rim_inner_*``
+frames, surfaces from ``top_center`` frames, gripper pads from the fingers' ``*pad*`` boxes
+and the cloth grasp frame from each gripper's ``pinch`` frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from pydrake.geometry import Box, Meshcat, SceneGraph
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import PrismaticJoint
+from pydrake.systems.framework import DiagramBuilder
+
+from stations.scenario import PLACEMENTS, GarmentConfig, Scenario
+from systems.cloth.cloth_meshcat import ClothMeshcatVisualizer
+from systems.cloth.cloth_system import ClothGripper, ClothIron, ClothSystem
+from systems.cloth.colliders import Colliders
+from systems.cloth.garments import GARMENTS, GarmentSpec
+from systems.cloth.grasp import GripperGeometry
+from systems.cloth.ironing import Soleplate
+from systems.cloth.scene_graph_colliders import (
+    colliders_from_scene_graph,
+    colliders_subset,
+    near_box,
+)
+from systems.cloth.scenes import (
+    Scene,
+    drop_into_basket,
+    hang_by_corner,
+    lay_flat,
+    wrinkled_on_board,
+)
+
+
+@dataclass(frozen=True)
+class ClothWiring:
+    """The cloth system of a station and the scene it started from."""
+
+    cloth: ClothSystem
+    scene: Scene
+
+
+def garment_specs(garments: list[GarmentConfig], where: str = "garments") -> list[GarmentSpec]:
+    """The library specs of the scenario's garment entries (``count`` copies each)."""
+    specs = []
+    for i, g in enumerate(garments):
+        if g.kind not in GARMENTS:
+            raise ValueError(f"{where}[{i}].kind: unknown garment '{g.kind}' "
+                             f"(known: {', '.join(GARMENTS)})")
+        if g.placement not in PLACEMENTS:
+            raise ValueError(f"{where}[{i}].placement: unknown placement '{g.placement}' "
+                             f"(known: {', '.join(PLACEMENTS)})")
+        if g.count < 1:
+            raise ValueError(f"{where}[{i}].count must be >= 1, got {g.count}")
+        specs += [GARMENTS[g.kind]] * g.count
+    if len({g.placement for g in garments}) > 1:
+        raise ValueError(f"{where}: all garments of a scenario share one placement")
+    return specs
+
+
+def _frame_pose(plant: MultibodyPlant, context, model: str, frame: str) -> RigidTransform:
+    if not plant.HasModelInstanceNamed(model):
+        raise ValueError(f"garments need a model named '{model}' in the directives")
+    return plant.GetFrameByName(frame, plant.GetModelInstanceByName(model)).CalcPoseInWorld(
+        context)
+
+
+def default_collider_poses(plant: MultibodyPlant, scene_graph: SceneGraph, geometry_ids
+                           ) -> np.ndarray:
+    """(S, 4, 4) collider poses in the plant's default configuration (for scene set-up)."""
+    context = plant.CreateDefaultContext()
+    inspector = scene_graph.model_inspector()
+    X = np.empty((len(geometry_ids), 4, 4))
+    for k, gid in enumerate(geometry_ids):
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(gid))
+        X_WB = plant.EvalBodyPoseInWorld(context, body)
+        X[k] = (X_WB @ inspector.GetPoseInFrame(gid)).GetAsMatrix4()
+    return X
+
+
+def _pad_box(plant: MultibodyPlant, scene_graph: SceneGraph, body) -> Box:
+    inspector = scene_graph.model_inspector()
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(gid)
+        if "pad" in inspector.GetName(gid) and isinstance(shape, Box):
+            return shape
+    raise ValueError(f"gripper finger '{body.scoped_name()}' has no '*pad*' collision box")
+
+
+def cloth_grippers(plant: MultibodyPlant, scene_graph: SceneGraph, names: list[str]
+                   ) -> tuple[ClothGripper, ...]:
+    """The cloth's view of each gripper: pinch frame, finger frames, pad size, opening."""
+    grippers = []
+    for name in names:
+        instance = plant.GetModelInstanceByName(name)
+        pinch = plant.GetFrameByName("pinch", instance)
+        joints = [plant.get_joint(j) for j in plant.GetJointIndices(instance)
+                  if isinstance(plant.get_joint(j), PrismaticJoint)]
+        fingers = [j.child_body() for j in joints]
+        pad = _pad_box(plant, scene_graph, fingers[0])
+        stroke = sum(float(j.position_upper_limits()[0] - j.position_lower_limits()[0])
+                     for j in joints)
+        grippers.append(ClothGripper(
+            name=name,
+            body_frame=plant.GetBodyFrameIdOrThrow(pinch.body().index()),
+            X_BG=pinch.GetFixedPoseInBodyFrame().GetAsMatrix4(),
+            finger_frames=tuple(plant.GetBodyFrameIdOrThrow(b.index()) for b in fingers),
+            geometry=GripperGeometry(pad_width_m=pad.depth(), pad_length_m=pad.height(),
+                                     max_opening_m=stroke),
+        ))
+    return tuple(grippers)
+
+
+def cloth_iron(plant: MultibodyPlant, scene_graph: SceneGraph) -> ClothIron | None:
+    """The iron and board, if the station has both."""
+    if not (plant.HasModelInstanceNamed("iron") and plant.HasModelInstanceNamed("board")):
+        return None
+    context = plant.CreateDefaultContext()
+    sole = plant.GetFrameByName("soleplate", plant.GetModelInstanceByName("iron"))
+    inspector = scene_graph.model_inspector()
+    boxes = [inspector.GetShape(g) for g in plant.GetCollisionGeometriesForBody(sole.body())
+             if "soleplate" in inspector.GetName(g)]
+    if not boxes or not isinstance(boxes[0], Box):
+        raise ValueError("iron: no 'soleplate' collision box on the iron body")
+    flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi))  # cloth I: +z away from board
+    return ClothIron(
+        body_frame=plant.GetBodyFrameIdOrThrow(sole.body().index()),
+        X_BI=(sole.GetFixedPoseInBodyFrame() @ flip).GetAsMatrix4(),
+        X_WB=_frame_pose(plant, context, "board", "top_center").GetAsMatrix4(),
+        body_index=int(sole.body().index()),
+        soleplate=Soleplate(length_m=boxes[0].width(), width_m=boxes[0].depth()),
+    )
+
+
+def generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Colliders,
+                   X_WS: np.ndarray, grippers: tuple[ClothGripper, ...]) -> Scene:
+    """The initial cloth of the scenario's garments, settled where they start."""
+    specs = garment_specs(scenario.garments)
+    first = scenario.garments[0]
+    seed = scenario.random_seed
+    context = plant.CreateDefaultContext()
+    if first.placement == "basket":
+        lo = _frame_pose(plant, context, "basket", "rim_inner_min").translation()
+        hi = _frame_pose(plant, context, "basket", "rim_inner_max").translation()
+        keep = near_box(colliders, X_WS, np.minimum(lo, hi) - 0.3, np.maximum(lo, hi) + 1.0)
+        return drop_into_basket(specs, colliders_subset(colliders, keep), X_WS[keep],
+                                0.5 * (lo + hi), np.abs(hi - lo)[:2], seed=seed)
+    if len(specs) != 1:
+        raise ValueError(f"garments: placement '{first.placement}' takes one garment")
+    if first.placement == "table":
+        top = _frame_pose(plant, context, "table", "top_center").translation()
+        return lay_flat(specs[0], top[2], top[:2], folds=first.folds, seed=seed)
+    if first.placement == "board":
+        X_WB = _frame_pose(plant, context, "board", "top_center")
+        yaw = float(np.arctan2(X_WB.rotation().matrix()[1, 0], X_WB.rotation().matrix()[0, 0]))
+        return wrinkled_on_board(specs[0], X_WB.translation()[2], X_WB.translation()[:2],
+                                 first.wrinkles, seed=seed, yaw_rad=yaw, colliders=colliders,
+                                 X_WS=X_WS)
+    names = [g.name for g in grippers]
+    if first.gripper not in names:
+        raise ValueError(f"garments[0].gripper: '{first.gripper}' is not a gripper of the "
+                         f"station (grippers: {', '.join(names) or 'none'})")
+    k = names.index(first.gripper)
+    X_WG = _gripper_pose_at_default(plant, grippers[k])
+    scene = hang_by_corner(specs[0], X_WG, colliders, X_WS, seed=seed,
+                           gripper=grippers[k].geometry)
+    return Scene(scene.model, scene.state, scene.params, scene.ground_truth,
+                 tuple(_with_frame(p, k) for p in scene.pinches))
+
+
+def _with_frame(pinch, frame: int):
+    return replace(pinch, frame=frame)
+
+
+def _gripper_pose_at_default(plant: MultibodyPlant, gripper: ClothGripper) -> np.ndarray:
+    context = plant.CreateDefaultContext()
+    body = plant.GetBodyFromFrameId(gripper.body_frame)
+    return plant.EvalBodyPoseInWorld(context, body).GetAsMatrix4() @ gripper.X_BG
+
+
+def add_cloth(builder: DiagramBuilder, scenario: Scenario, plant: MultibodyPlant,
+              scene_graph: SceneGraph, gripper_names: list[str], meshcat: Meshcat | None
+              ) -> ClothWiring | None:
+    """Adds the scenario's garments to a station being built (None when it has none).
+
+    Exports the simulation-only ports ``cloth.positions`` (3N), ``cloth.attached`` (pinched
+    particle indices per gripper) and ``cloth.ground_truth`` (`ClothGroundTruth`).
+    """
+    if not scenario.garments:
+        return None
+    scene_colliders = colliders_from_scene_graph(scene_graph.model_inspector())
+    X_WS = default_collider_poses(plant, scene_graph, scene_colliders.geometry_ids)
+    grippers = cloth_grippers(plant, scene_graph, gripper_names)
+    scene = generate_scene(scenario, plant, scene_colliders.colliders, X_WS, grippers)
+    cloth = builder.AddNamedSystem("cloth", ClothSystem(
+        scene.model, scene.state, scene.params, scene_graph, grippers=grippers,
+        iron=cloth_iron(plant, scene_graph), time_step=scenario.cloth_time_step,
+        initial_pinches=scene.pinches))
+    builder.Connect(scene_graph.get_query_output_port(), cloth.GetInputPort("query_object"))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    cloth.GetInputPort("contact_results"))
+    builder.Connect(cloth.GetOutputPort("configuration"),
+                    scene_graph.get_source_configuration_port(cloth.source_id))
+    for g in grippers:
+        builder.ConnectInput(f"{g.name}.force_limit", cloth.GetInputPort(f"{g.name}.grip_force"))
+    for port in ("positions", "attached", "ground_truth"):
+        builder.ExportOutput(cloth.GetOutputPort(port), f"cloth.{port}")
+    if meshcat is not None:
+        drawer = builder.AddNamedSystem("cloth_meshcat", ClothMeshcatVisualizer(
+            meshcat, scene.model, cloth.shells, record=True))
+        builder.Connect(cloth.GetOutputPort("positions"), drawer.get_input_port())
+    return ClothWiring(cloth, scene)

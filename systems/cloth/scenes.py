@@ -1,0 +1,302 @@
+"""Scene generators with a seed: initial cloth state plus the ground truth benchmarks need.
+
+Each returns a `Scene`. The rigid environment comes in as `Colliders` with their poses (a
+wrapper builds them from the scene graph); generators that only place cloth on a surface
+take the surface height instead.
+
+* `lay_flat`: a garment flat on a table with 0, 1 or 2 folds (ground truth: fold edges,
+  layer count per particle);
+* `wrinkled_on_board`: a garment flat on the ironing board with K ridges of random path,
+  height and width (ground truth: per-particle wrinkle id and a raster wrinkle mask);
+* `drop_into_basket`: G garments folded to fit, dropped into the basket and settled;
+* `hang_by_corner`: a garment hanging from a gripper by one corner.
+
+Every scene's ground truth also names the collar particles (``collar_indices``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.interpolate import LinearNDInterpolator
+from scipy.spatial import cKDTree
+
+from systems.cloth.colliders import Colliders
+from systems.cloth.constraints import dihedral_angles
+from systems.cloth.folding import fold_layout
+from systems.cloth.garments import GarmentSpec
+from systems.cloth.grasp import GripperGeometry, Pinch, close_gripper
+from systems.cloth.mesh import Part
+from systems.cloth.model import ClothModel, build_model
+from systems.cloth.solver import step
+from systems.cloth.state import ClothParams, ClothState
+from systems.cloth.validation import check_int_at_least, check_nonnegative, check_pose
+from systems.cloth.wrinkles import random_ridges, ridge_heights, ridge_masks
+
+_WRINKLE_ATTEMPTS = 8
+_MIN_SETTLED_HEIGHT_M = 0.005
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A generated scene: model, initial state, recommended solver params, ground truth,
+    and the pinches holding the cloth (if any)."""
+
+    model: ClothModel
+    state: ClothState
+    params: ClothParams
+    ground_truth: dict = field(default_factory=dict)
+    pinches: tuple[Pinch, ...] = ()
+
+
+def _rot2(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _collar(model: ClothModel) -> np.ndarray:
+    return np.nonzero(model.mesh.part == Part.COLLAR)[0]
+
+
+def _fold_radius(model: ClothModel, params: ClothParams) -> float:
+    return max(0.5 * params.self_collision_distance_m, float(model.thickness.max()))
+
+
+def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[float],
+             folds: int = 0, seed: int = 0, params: ClothParams | None = None) -> Scene:
+    """A garment flat on a surface at height ``surface_z_m``, folded ``folds`` times (0–2)
+    over random lines near its middle; random yaw.
+
+    Ground truth: ``fold_edges_W`` (list of (2, 3) segments along each fold's outer edge),
+    ``layers`` (N,) how many times each particle was folded over, ``yaw_rad``.
+    """
+    if folds not in (0, 1, 2):
+        raise ValueError(f"folds must be 0, 1 or 2, got {folds!r}")
+    rng = np.random.default_rng(seed)
+    params = params or ClothParams(self_collision=folds > 0)
+    model = build_model([garment])
+    xy, z = model.mesh.uv.copy(), np.zeros(model.n_particles)
+    r = _fold_radius(model, params)
+    layers = np.zeros(model.n_particles, dtype=np.int64)
+    edges_xy = []
+    angle = rng.uniform(-0.25, 0.25) + (0.5 * np.pi if rng.uniform() < 0.5 else 0.0)
+    for k in range(folds):
+        a = angle + k * 0.5 * np.pi + rng.uniform(-0.2, 0.2)
+        normal = np.array([np.cos(a), np.sin(a)]) * (1 if rng.uniform() < 0.5 else -1)
+        lo, hi = xy.min(0), xy.max(0)
+        point = 0.5 * (lo + hi) + rng.uniform(-0.12, 0.12) * (hi - lo) * np.abs(normal)
+        lifted = (xy - point) @ normal > 0
+        xy, z, hinge = fold_layout(xy, z, point, normal, r)
+        layers[lifted] += 1
+        t = np.array([-normal[1], normal[0]])
+        if hinge.any():
+            proj = (xy[hinge] - point) @ t
+            edge_at = point + float(((xy[hinge] - point) @ normal).max()) * normal
+            edges_xy.append((edge_at + proj.min() * t, edge_at + proj.max() * t,
+                             float(z[hinge].max())))
+    yaw = rng.uniform(-np.pi, np.pi)
+    R = _rot2(yaw)
+    centre = np.asarray(center_xy_m, dtype=float)
+    offset = 0.5 * (xy.min(0) + xy.max(0))
+    world_xy = (xy - offset) @ R.T + centre
+    base = surface_z_m + 0.5 * model.thickness
+    positions = np.column_stack([world_xy, base + z])
+    fold_edges = [np.array([[*((p0 - offset) @ R.T + centre), surface_z_m + h],
+                            [*((p1 - offset) @ R.T + centre), surface_z_m + h]])
+                  for p0, p1, h in edges_xy]
+    state = ClothState.at_rest(model, positions)
+    gt = {"garment": garment.name, "folds": folds, "fold_edges_W": fold_edges,
+          "layers": layers, "yaw_rad": yaw, "collar_indices": _collar(model)}
+    return Scene(model, state, params, gt)
+
+
+def wrinkled_on_board(garment: GarmentSpec, board_z_m: float, center_xy_m: Sequence[float],
+                      wrinkles: int, seed: int = 0, yaw_rad: float = 0.0,
+                      colliders: Colliders | None = None, X_WS: np.ndarray | None = None,
+                      settle_s: float = 0.5, dt: float = 0.01, mask_pixel_m: float = 0.002,
+                      params: ClothParams | None = None) -> Scene:
+    """A garment flat on the ironing board with ``wrinkles`` ridges (`systems.cloth.wrinkles`).
+
+    The ridges are set into the cloth: the state's rest lengths and rest angles are those of
+    the wrinkled shape (as a garment creased in the dryer), so they persist until ironed.
+    Ridges are at least one particle spacing wide so that the mesh resolves them. With
+    ``colliders`` (the board), the cloth settles for ``settle_s`` under gravity first, the
+    ground truth describes the settled cloth, and ridges are drawn again (from the same
+    seeded stream) until every one still stands at least 5 mm high: a light knit cannot hold
+    every ridge shape against gravity.
+
+    Ground truth: ``wrinkle_id`` (N,) ridge per particle or −1 (where the ridge lifts the
+    cloth by at least 20 % of its peak); ``ridge_paths_W`` list of (M, 3) crest lines at the
+    generated height; ``ridge_heights_m`` (settled peak height of each ridge above the flat
+    cloth), ``ridge_widths_m`` (σ); ``wrinkle_mask`` (H, W) int raster (ridge id, −1 none,
+    −2 off the garment) with pixel [i, j] centred at (x, y) = ``mask_origin_xy_m`` +
+    (j, i) · ``mask_pixel_m``.
+    """
+    check_int_at_least("wrinkles", wrinkles, 0)
+    rng = np.random.default_rng(seed)
+    params = params or ClothParams()
+    model = build_model([garment])
+    uv = model.mesh.uv
+    width = (max(0.015, garment.spacing_m), max(0.03, 1.5 * garment.spacing_m))
+    R = _rot2(yaw_rad)
+    centre = np.asarray(center_xy_m, dtype=float)
+    base = board_z_m + 0.5 * model.thickness
+    for _ in range(_WRINKLE_ATTEMPTS):
+        ridges = random_ridges(rng, uv, wrinkles, height_range_m=(0.012, 0.03),
+                               width_range_m=width)
+        lift = ridge_heights(uv, ridges).max(axis=1) if ridges else np.zeros(len(uv))
+        positions = np.column_stack([uv @ R.T + centre, base + lift])
+        state = ClothState.at_rest(model, positions)
+        d = model.distance
+        state = replace(state,
+                        rest_length=np.linalg.norm(positions[d.i] - positions[d.j], axis=1),
+                        rest_angle=dihedral_angles(positions, model.bending.quads))
+        if colliders is None:
+            break
+        for _ in range(round(settle_s / dt)):
+            state = step(model, state, params, colliders, X_WS, dt).state
+        state = replace(state, step_count=0, time_s=0.0)
+        region = ridge_masks(uv, ridges, mask_fraction=0.05)
+        height = state.positions[:, 2] - base
+        if all(np.any(region == k) and height[region == k].max() >= _MIN_SETTLED_HEIGHT_M
+               for k in range(len(ridges))):
+            break
+    else:
+        raise ValueError(f"could not make {wrinkles} wrinkles that persist on {garment.name} "
+                         f"in {_WRINKLE_ATTEMPTS} attempts; try fewer wrinkles or a stiffer "
+                         "fabric")
+    height = state.positions[:, 2] - base
+    region = ridge_masks(uv, ridges, mask_fraction=0.05)
+    peaks = np.array([height[region == k].max() if np.any(region == k) else 0.0
+                      for k in range(len(ridges))])
+    wrinkle_id = np.where((region >= 0) & (height >= 0.2 * peaks[np.maximum(region, 0)]),
+                          region, -1) if ridges else region
+    xy = state.positions[:, :2]
+    lo = xy.min(0) - 0.01
+    hi = xy.max(0) + 0.01
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0], mask_pixel_m),
+                         np.arange(lo[1], hi[1], mask_pixel_m), indexing="xy")
+    pix = np.column_stack([gx.ravel(), gy.ravel()])
+    dist, nearest = cKDTree(xy).query(pix)
+    on_cloth = dist < 0.75 * garment.spacing_m
+    mask = np.full(len(pix), -2)
+    if ridges:
+        pix_height = LinearNDInterpolator(xy, height, fill_value=0.0)(pix)
+        label = region[nearest]
+        lifted = (label >= 0) & (pix_height >= 0.2 * peaks[np.maximum(label, 0)])
+        mask[on_cloth] = np.where(lifted[on_cloth], label[on_cloth], -1)
+    else:
+        mask[on_cloth] = -1
+    gt = {
+        "garment": garment.name,
+        "wrinkle_id": wrinkle_id,
+        "ridge_paths_W": [np.column_stack([r.path @ R.T + centre,
+                                           np.full(len(r.path), board_z_m + r.height_m)])
+                          for r in ridges],
+        "ridge_heights_m": peaks,
+        "ridge_widths_m": np.array([r.width_m for r in ridges]),
+        "wrinkle_mask": mask.reshape(gy.shape),
+        "mask_origin_xy_m": lo,
+        "mask_pixel_m": mask_pixel_m,
+        "collar_indices": _collar(model),
+    }
+    return Scene(model, state, params, gt)
+
+
+def _fold_to_fit(xy: np.ndarray, z: np.ndarray, fit: np.ndarray, r: float,
+                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Fold in two across the longer side until the layout fits in ``fit`` (2,) m."""
+    for _ in range(6):
+        ext = xy.max(0) - xy.min(0)
+        if np.all(np.sort(ext) <= np.sort(fit)):
+            break
+        axis = int(np.argmax(ext))
+        normal = np.zeros(2)
+        normal[axis] = 1.0 if rng.uniform() < 0.5 else -1.0
+        point = 0.5 * (xy.min(0) + xy.max(0)) + normal * rng.uniform(-0.05, 0.05) * ext[axis]
+        xy, z, _ = fold_layout(xy, z, point, normal, r)
+    ext = xy.max(0) - xy.min(0)
+    if (ext[0] > ext[1]) != (fit[0] > fit[1]):
+        xy = xy[:, ::-1].copy()
+    return xy, z
+
+
+def drop_into_basket(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: np.ndarray,
+                     opening_center_W: Sequence[float], opening_size_m: Sequence[float],
+                     seed: int = 0, settle_s: float = 2.0, dt: float = 0.01,
+                     params: ClothParams | None = None) -> Scene:
+    """Fold each garment until it fits the opening, stack them above the opening (centre at
+    the rim's height ``opening_center_W``, inner size ``opening_size_m`` (x, y)), drop them
+    and settle for ``settle_s`` with self-collision.
+
+    Ground truth: ``garment_names``, ``collar_indices``.
+    """
+    if not garments:
+        raise ValueError("drop_into_basket needs at least one garment")
+    check_nonnegative("settle_s", settle_s)
+    rng = np.random.default_rng(seed)
+    params = params or ClothParams(self_collision=True)
+    model = build_model(list(garments))
+    r = _fold_radius(model, params)
+    fit = 0.8 * np.asarray(opening_size_m, dtype=float)
+    centre = np.asarray(opening_center_W, dtype=float)
+    positions = np.zeros((model.n_particles, 3))
+    z_next = centre[2] + 0.03
+    for g in range(len(garments)):
+        sl = model.garment_slice(g)
+        xy, z = _fold_to_fit(model.mesh.uv[sl].copy(), np.zeros(sl.stop - sl.start), fit, r,
+                             rng)
+        xy = xy - 0.5 * (xy.min(0) + xy.max(0))
+        yaw = rng.uniform(-0.15, 0.15) + (np.pi if rng.uniform() < 0.5 else 0.0)
+        xy = xy @ _rot2(yaw).T
+        slack = np.maximum(0.5 * (np.asarray(opening_size_m) - (xy.max(0) - xy.min(0))) - 0.02,
+                           0.0)
+        shift = rng.uniform(-1, 1, size=2) * slack
+        positions[sl] = np.column_stack([xy + centre[:2] + shift, z_next + z])
+        z_next += z.max() + 2.0 * r + 0.03
+    state = ClothState.at_rest(model, positions)
+    for _ in range(round(settle_s / dt)):
+        state = step(model, state, params, colliders, X_WS, dt).state
+    gt = {"garment_names": model.garment_names, "collar_indices": _collar(model)}
+    return Scene(model, state, params, gt)
+
+
+def hang_by_corner(garment: GarmentSpec, X_WG: np.ndarray, colliders: Colliders,
+                   X_WS: np.ndarray, seed: int = 0, gripper: GripperGeometry | None = None,
+                   grip_force_N: float = 40.0, settle_s: float = 1.0, dt: float = 0.01,
+                   params: ClothParams | None = None) -> Scene:
+    """A garment held by one corner in a closed gripper at X_WG (`systems.cloth.grasp`
+    frame conventions), hanging in the gripper's x–z plane, settled for ``settle_s``.
+
+    The corner is the boundary particle farthest along a random diagonal of the pattern.
+    Ground truth: ``corner_index``, ``pinched_indices``, ``slipped`` (during settling).
+    """
+    X_WG = check_pose("X_WG", X_WG)
+    gripper = gripper or GripperGeometry()
+    rng = np.random.default_rng(seed)
+    params = params or ClothParams()
+    model = build_model([garment])
+    uv = model.mesh.uv
+    diag = np.array([rng.choice([-1.0, 1.0]), rng.choice([-1.0, 1.0])])
+    boundary = np.nonzero(model.mesh.boundary_mask())[0]
+    corner = int(boundary[np.argmax(uv[boundary] @ diag)])
+    down = uv.mean(0) - uv[corner]
+    down /= np.linalg.norm(down)
+    across = np.array([-down[1], down[0]])
+    rel = uv - uv[corner]
+    z_top = 0.5 * (gripper.pad_clearance_m + gripper.pad_length_m)
+    p_G = np.column_stack([rel @ across, np.zeros(len(uv)), z_top - rel @ down])
+    positions = p_G @ X_WG[:3, :3].T + X_WG[:3, 3]
+    state = ClothState.at_rest(model, positions)
+    pinch = close_gripper(model, state, X_WG, gripper, gripper.max_opening_m, grip_force_N)
+    pinches: tuple[Pinch, ...] = (pinch,)
+    slipped = False
+    for _ in range(round(settle_s / dt)):
+        res = step(model, state, params, colliders, X_WS, dt, pinches=pinches, X_WF=X_WG[None])
+        state, pinches = res.state, res.pinches
+        slipped = slipped or any(res.slipped)
+    gt = {"corner_index": corner, "pinched_indices": pinch.indices, "slipped": slipped,
+          "collar_indices": _collar(model)}
+    return Scene(model, state, params, gt, pinches)

@@ -1,0 +1,80 @@
+"""The cloth inside the station: rendered by the cameras, held and released by grippers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from stations.cameras import camera_info
+from stations.scenario import ScenarioError, load_scenario, scenario_file
+from stations.station import hold_default_commands, make_station
+from systems.cloth.cloth_system import CLOTH_LABEL_BASE
+
+
+def _station(task, name, garments, cameras=()):
+    scenario = load_scenario(filename=scenario_file(task), scenario_name=name,
+                             scenario_text=f"{{garments: [{garments}]}}")
+    scenario.cameras = {c: scenario.cameras[c] for c in cameras}
+    scenario.depth_noise = {c: n for c, n in scenario.depth_noise.items() if c in cameras}
+    return scenario, make_station(scenario)
+
+
+def test_depth_camera_sees_the_cloth_and_labels_separate_garments():
+    scenario, station = _station("washer_loading", "ideal_depth",
+                                 "{kind: towel, placement: basket, count: 2}",
+                                 cameras=("overhead_camera",))
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    hold_default_commands(station, context)
+    simulator.AdvanceTo(0.15)
+    config = scenario.cameras["overhead_camera"]
+    depth = np.asarray(station.GetOutputPort("overhead_camera.depth_image").Eval(context).data)
+    labels = np.asarray(station.GetOutputPort("overhead_camera.label_image").Eval(context).data)
+    depth, labels = depth[..., 0], labels[..., 0]
+    truth = station.GetOutputPort("cloth.ground_truth").Eval(context)
+    assert {CLOTH_LABEL_BASE, CLOTH_LABEL_BASE + 1} <= set(np.unique(labels).tolist())
+
+    info = camera_info(config)
+    X_WC = config.X_PB.GetDeterministicValue().GetAsMatrix4()
+    rows, cols = np.nonzero(labels >= CLOTH_LABEL_BASE)
+    z = depth[rows, cols]
+    p_C = np.column_stack([(cols + 0.5 - info.center_x()) * z / info.focal_x(),
+                           (rows + 0.5 - info.center_y()) * z / info.focal_y(), z])
+    p_W = p_C @ X_WC[:3, :3].T + X_WC[:3, 3]
+    # The camera sees the top layer: the highest particle within a particle spacing in the
+    # horizontal plane, plus half the cloth thickness (the top of the rendered shell).
+    xy = np.linalg.norm(p_W[::7, None, :2] - truth.positions[None, :, :2], axis=2)
+    thickness = station.GetSubsystemByName("cloth").model.thickness.max()
+    z = np.where(xy < 0.012, truth.positions[None, :, 2], -np.inf).max(axis=1)
+    seen = np.isfinite(z)
+    assert seen.mean() > 0.95
+    height_error = p_W[::7, 2][seen] - (z[seen] + 0.5 * thickness)
+    assert np.median(np.abs(height_error)) < 0.004
+    assert np.percentile(np.abs(height_error), 90) < 0.01
+    garment_of_pixel = labels[rows, cols][::7] - CLOTH_LABEL_BASE
+    top = np.argmax(np.where(xy < 0.012, truth.positions[None, :, 2], -np.inf), axis=1)
+    assert np.mean(truth.garment_id[top][seen] == garment_of_pixel[seen]) > 0.9
+
+
+def test_hanging_towel_is_held_and_falls_when_the_gripper_opens():
+    _, station = _station("contour_tracing", "default",
+                          "{kind: osawa_rectangle, placement: hanging, gripper: hanging_gripper}")
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    hold_default_commands(station, context)
+    simulator.AdvanceTo(0.5)
+    attached = station.GetOutputPort("cloth.attached").Eval(context)["hanging_gripper"]
+    held = station.GetOutputPort("cloth.ground_truth").Eval(context).positions
+    assert len(attached) > 0
+    station.GetInputPort("hanging_gripper.position").FixValue(context, [0.1])
+    simulator.AdvanceTo(1.0)
+    assert len(station.GetOutputPort("cloth.attached").Eval(context)["hanging_gripper"]) == 0
+    fallen = station.GetOutputPort("cloth.ground_truth").Eval(context).positions
+    assert fallen[:, 2].mean() < held[:, 2].mean() - 0.3
+
+
+def test_unknown_garment_is_named():
+    with pytest.raises(ScenarioError, match=r"garments\[0\]\.kind.*sock"):
+        load_scenario(filename=scenario_file("washer_loading"), scenario_name="default",
+                      scenario_text="{garments: [{kind: sock}]}")

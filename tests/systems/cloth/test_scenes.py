@@ -1,0 +1,81 @@
+"""Scene generators: seeded, and their ground truth matches the cloth."""
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from systems.cloth.garments import GARMENTS
+from systems.cloth.mesh import Part
+from systems.cloth.scenes import hang_by_corner, lay_flat, wrinkled_on_board
+from systems.cloth.solver import step
+
+from .station_geometry import BOARD_TOP_Z, TABLE_TOP_Z, build, floor, ironing_board, pose, table
+
+
+@pytest.mark.parametrize("folds", [0, 1, 2])
+def test_lay_flat_with_folds(folds):
+    scene = lay_flat(GARMENTS["towel"], TABLE_TOP_Z, (0.1, 0.0), folds=folds, seed=5)
+    gt = scene.ground_truth
+    assert len(gt["fold_edges_W"]) == folds
+    assert gt["layers"].max() == folds
+    x = scene.state.positions
+    t = scene.model.thickness
+    assert np.all(x[:, 2] >= TABLE_TOP_Z + 0.5 * t - 1e-12)
+    footprint = ConvexHull(x[:, :2]).volume
+    assert footprint < 0.25 * 0.65**folds + 0.01
+    colliders, X_WS = build(floor() + table())
+    state = scene.state
+    for _ in range(50):
+        state = step(scene.model, state, scene.params, colliders, X_WS, 0.01).state
+    if folds:
+        top = gt["layers"] > 0
+        gap = np.median(state.positions[top, 2]) - np.median(state.positions[~top, 2])
+        assert gap > 0.5 * scene.params.self_collision_distance_m, "the folded part stays on top"
+        for edge in gt["fold_edges_W"]:
+            assert edge.shape == (2, 3) and np.linalg.norm(edge[1] - edge[0]) > 0.2
+
+
+def test_lay_flat_is_seeded():
+    a = lay_flat(GARMENTS["t_shirt"], TABLE_TOP_Z, (0, 0), folds=1, seed=7)
+    b = lay_flat(GARMENTS["t_shirt"], TABLE_TOP_Z, (0, 0), folds=1, seed=7)
+    c = lay_flat(GARMENTS["t_shirt"], TABLE_TOP_Z, (0, 0), folds=1, seed=8)
+    assert np.array_equal(a.state.positions, b.state.positions)
+    assert not np.array_equal(a.state.positions, c.state.positions)
+
+
+def test_wrinkle_ground_truth_matches_the_cloth():
+    colliders, X_WS = build(floor() + ironing_board())
+    scene = wrinkled_on_board(GARMENTS["t_shirt"], BOARD_TOP_Z, (0.0, 0.0), wrinkles=3, seed=2,
+                              yaw_rad=np.pi / 2, colliders=colliders, X_WS=X_WS)
+    gt = scene.ground_truth
+    assert len(gt["ridge_paths_W"]) == 3
+    assert np.all(gt["ridge_heights_m"] >= 0.005)
+    mask = gt["wrinkle_mask"]
+    assert set(np.unique(mask)) == {-2, -1, 0, 1, 2}
+    z = scene.state.positions[:, 2] - BOARD_TOP_Z - 0.5 * scene.model.thickness
+    wid = gt["wrinkle_id"]
+    assert z[wid >= 0].min() > 0.1 * gt["ridge_heights_m"].min()
+    assert np.median(z[wid < 0]) < 0.003
+    # the raster agrees with the particles: pixels at particles carry their labels
+    ij = np.round((scene.state.positions[:, [1, 0]] - gt["mask_origin_xy_m"][[1, 0]])
+                  / gt["mask_pixel_m"]).astype(int)
+    agree = mask[ij[:, 0], ij[:, 1]] == np.where(wid >= 0, wid, -1)
+    assert agree.mean() > 0.9
+
+
+def test_hang_by_corner_holds_a_towel_corner_highest():
+    colliders, X_WS = build(floor())
+    X_WG = pose((0.0, 0.0, 1.5))
+    scene = hang_by_corner(GARMENTS["towel"], X_WG, colliders, X_WS, seed=1, settle_s=1.0)
+    corner = scene.ground_truth["corner_index"]
+    assert not scene.ground_truth["slipped"]
+    z = scene.state.positions[:, 2]
+    assert z[corner] >= z.max() - 1e-3
+    assert z.min() < 1.5 - 0.6, "hangs along its diagonal (0.71 m)"
+
+
+def test_polo_collar_ground_truth():
+    scene = lay_flat(GARMENTS["polo"], TABLE_TOP_Z, (0.0, 0.0), seed=0)
+    collar = scene.ground_truth["collar_indices"]
+    assert len(collar) > 20
+    assert np.all(scene.model.mesh.part[collar] == Part.COLLAR)
