@@ -107,8 +107,8 @@ def main() -> None:
 
     print(f"{'case':18s} {'particles':>9s} {'RTF':>7s} {'strain mean':>12s} {'strain max':>11s}")
     for name, r in rows.items():
-        print(f"{name:18s} {r.get('particles', 0):9d} {r['rtf']:7.2f} "
-              f"{r.get('strain_mean', float('nan')):12.4f} {r.get('strain_max', float('nan')):11.4f}")
+        mean, worst = r.get("strain_mean", float("nan")), r.get("strain_max", float("nan"))
+        print(f"{name:18s} {r.get('particles', 0):9d} {r['rtf']:7.2f} {mean:12.4f} {worst:11.4f}")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     summary = {
         "benchmark": "cloth", "dt_s": DT,

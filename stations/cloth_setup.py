@@ -32,11 +32,7 @@ from systems.cloth.colliders import Colliders
 from systems.cloth.garments import GARMENTS, GarmentSpec
 from systems.cloth.grasp import GripperGeometry
 from systems.cloth.ironing import Soleplate
-from systems.cloth.scene_graph_colliders import (
-    colliders_from_scene_graph,
-    colliders_subset,
-    near_box,
-)
+from systems.cloth.scene_graph_colliders import colliders_from_scene_graph
 from systems.cloth.scenes import (
     Scene,
     drop_into_basket,
@@ -156,9 +152,8 @@ def generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Collide
     if first.placement == "basket":
         lo = _frame_pose(plant, context, "basket", "rim_inner_min").translation()
         hi = _frame_pose(plant, context, "basket", "rim_inner_max").translation()
-        keep = near_box(colliders, X_WS, np.minimum(lo, hi) - 0.3, np.maximum(lo, hi) + 1.0)
-        return drop_into_basket(specs, colliders_subset(colliders, keep), X_WS[keep],
-                                0.5 * (lo + hi), np.abs(hi - lo)[:2], seed=seed)
+        return drop_into_basket(specs, colliders, X_WS, 0.5 * (lo + hi), np.abs(hi - lo)[:2],
+                                seed=seed)
     if len(specs) != 1:
         raise ValueError(f"garments: placement '{first.placement}' takes one garment")
     if first.placement == "table":

@@ -41,12 +41,7 @@ from systems.cloth.grasp import GripperGeometry, Pinch, close_gripper
 from systems.cloth.ironing import Soleplate, iron_press
 from systems.cloth.model import ClothModel
 from systems.cloth.render_shell import GarmentShell, build_shell, shell_vertices, write_vtk
-from systems.cloth.scene_graph_colliders import (
-    collider_poses,
-    colliders_from_scene_graph,
-    colliders_subset,
-    near_box,
-)
+from systems.cloth.scene_graph_colliders import collider_poses, colliders_from_scene_graph
 from systems.cloth.solver import step
 from systems.cloth.state import ClothParams, ClothState
 
@@ -98,6 +93,7 @@ class ClothAux:
     step_count: int
     pressed: np.ndarray
     slips: int = 0
+    self_pairs: object = None  # the solver's self-collision Verlet list (a cache)
 
 
 @dataclass(frozen=True)
@@ -234,7 +230,7 @@ class ClothSystem(LeafSystem):
         n = self._model.n_particles
         return ClothState(xv[: 3 * n].reshape(n, 3).copy(), xv[3 * n :].reshape(n, 3).copy(),
                           aux.rest_length, aux.rest_angle, aux.step_count,
-                          float(context.get_time()))
+                          float(context.get_time()), self_pairs=aux.self_pairs)
 
     def _frame_pose(self, query, frame_id: FrameId) -> np.ndarray:
         return query.GetPoseInWorld(frame_id).GetAsMatrix4()
@@ -264,19 +260,6 @@ class ClothSystem(LeafSystem):
                 total += abs(float(np.dot(info.contact_force(), n_W)))
         return total
 
-    def _near_cloth(self, cloth: ClothState, X_WS: np.ndarray, X_WS_prev: np.ndarray | None
-                    ) -> np.ndarray:
-        """Mask of the colliders whose bounding spheres, now or a step ago, come within reach
-        of the cloth's bounding box this step (the others cannot touch it)."""
-        x = cloth.positions
-        speed = float(np.sqrt((cloth.velocities**2).sum(axis=1).max())) if len(x) else 0.0
-        reach = speed * self._dt + float(self._model.thickness.max()) + 0.02
-        lo, hi = x.min(axis=0) - reach, x.max(axis=0) + reach
-        near = near_box(self._scene.colliders, X_WS, lo, hi)
-        if X_WS_prev is not None:
-            near |= near_box(self._scene.colliders, X_WS_prev, lo, hi)
-        return near
-
     # -- the update ------------------------------------------------------------------------
     def _update(self, context, state) -> None:
         cloth = self.cloth_state(context)
@@ -305,11 +288,8 @@ class ClothSystem(LeafSystem):
                                 self._iron_force_N(self._contacts.Eval(context)),
                                 self._iron.soleplate)
             cloth, pressed = result.state, pressed | result.pressed
-        near = self._near_cloth(cloth, X_WS, aux.X_WS_prev)
-        colliders = colliders_subset(self._scene.colliders, near)
-        result = step(self._model, cloth, self._params, colliders, X_WS[near], self._dt,
-                      X_WS_prev=None if aux.X_WS_prev is None else aux.X_WS_prev[near],
-                      pinches=tuple(pinches),
+        result = step(self._model, cloth, self._params, self._scene.colliders, X_WS, self._dt,
+                      X_WS_prev=aux.X_WS_prev, pinches=tuple(pinches),
                       X_WF=X_WF if len(X_WF) else None,
                       X_WF_prev=aux.X_WF_prev if len(X_WF) else None)
         new = result.state
@@ -318,7 +298,7 @@ class ClothSystem(LeafSystem):
         state.get_mutable_abstract_state(self._aux).set_value(replace(
             aux, rest_length=new.rest_length, rest_angle=new.rest_angle, pinches=result.pinches,
             openings_m=openings, X_WS_prev=X_WS, X_WF_prev=X_WF, step_count=new.step_count,
-            pressed=pressed, slips=aux.slips + sum(result.slipped)))
+            pressed=pressed, slips=aux.slips + sum(result.slipped), self_pairs=new.self_pairs))
 
     # -- outputs -----------------------------------------------------------------------------
     def _positions(self, context) -> np.ndarray:

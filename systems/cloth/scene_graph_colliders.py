@@ -89,20 +89,3 @@ def collider_poses(query_object: QueryObject, geometry_ids: tuple[GeometryId, ..
         X[k] = query_object.GetPoseInWorld(gid).GetAsMatrix4()
     return X
 
-
-def colliders_subset(colliders: Colliders, keep: np.ndarray) -> Colliders:
-    """The colliders where the (S,) bool mask ``keep`` is true."""
-    idx = np.flatnonzero(keep)
-    return Colliders(
-        kind=colliders.kind[idx], params=colliders.params[idx], planes=colliders.planes[idx],
-        n_planes=colliders.n_planes[idx], mu_static=colliders.mu_static[idx],
-        mu_kinetic=colliders.mu_kinetic[idx], bound_radius=colliders.bound_radius[idx],
-        names=tuple(colliders.names[i] for i in idx))
-
-
-def near_box(colliders: Colliders, X_WS: np.ndarray, lo: np.ndarray, hi: np.ndarray
-             ) -> np.ndarray:
-    """(S,) mask of the colliders whose bounding spheres reach the world box [lo, hi]."""
-    centre = X_WS[:, :3, 3]
-    gap = np.linalg.norm(np.maximum(0.0, np.maximum(lo - centre, centre - hi)), axis=1)
-    return gap <= colliders.bound_radius

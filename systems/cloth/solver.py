@@ -14,7 +14,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from systems.cloth import kernels
-from systems.cloth.colliders import Colliders, check_poses, rigid_transform_errors
+from systems.cloth.colliders import (
+    Colliders,
+    check_poses,
+    colliders_subset,
+    near_box,
+    rigid_transform_errors,
+)
 from systems.cloth.grasp import Pinch, filtered_load, pinch_load_N, slips
 from systems.cloth.model import ClothModel
 from systems.cloth.self_collision import active_pairs, update_pairs
@@ -66,6 +72,19 @@ def _frame_poses(X_WF, X_WF_prev, n_frames: int) -> tuple[np.ndarray, np.ndarray
     return X0, X1
 
 
+def _near_cloth(model: ClothModel, state: ClothState, colliders: Colliders, X0: np.ndarray,
+                X1: np.ndarray, dt: float) -> np.ndarray:
+    """(S,) mask of the shapes whose bounding spheres, at the start or the end of the step,
+    reach the cloth's bounding box grown by how far a particle can move in the step: the
+    others cannot touch the cloth, and skipping them keeps a station's many shapes cheap."""
+    x, v = state.positions, state.velocities
+    if len(x) == 0:
+        return np.zeros(colliders.n_shapes, dtype=bool)
+    reach = float(np.sqrt((v * v).sum(axis=1).max())) * dt + float(model.thickness.max()) + 0.02
+    lo, hi = x.min(axis=0) - reach, x.max(axis=0) + reach
+    return near_box(colliders, X0, lo, hi) | near_box(colliders, X1, lo, hi)
+
+
 def step(
     model: ClothModel,
     state: ClothState,
@@ -96,6 +115,8 @@ def step(
     check_finite(model, state, "at the start of")
     X1 = check_poses(colliders, X_WS)
     X0 = X1 if X_WS_prev is None else check_poses(colliders, X_WS_prev)
+    near = _near_cloth(model, state, colliders, X0, X1, dt)
+    colliders, X0, X1 = colliders_subset(colliders, near), X0[near], X1[near]
     n_sub = params.substeps
     R0, t0 = _split(X0)
     R1, t1 = _split(X1)

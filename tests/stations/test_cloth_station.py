@@ -13,8 +13,8 @@ from systems.cloth.cloth_system import CLOTH_LABEL_BASE
 
 
 def _station(task, name, garments, cameras=()):
-    scenario = load_scenario(filename=scenario_file(task), scenario_name=name,
-                             scenario_text=f"{{garments: [{garments}]}}")
+    scenario = load_scenario(filename=scenario_file(task), scenario_name=name)
+    scenario.garments = load_scenario(scenario_text=f"{{garments: [{garments}]}}").garments
     scenario.cameras = {c: scenario.cameras[c] for c in cameras}
     scenario.depth_noise = {c: n for c, n in scenario.depth_noise.items() if c in cameras}
     return scenario, make_station(scenario)
@@ -78,3 +78,40 @@ def test_unknown_garment_is_named():
     with pytest.raises(ScenarioError, match=r"garments\[0\]\.kind.*sock"):
         load_scenario(filename=scenario_file("washer_loading"), scenario_name="default",
                       scenario_text="{garments: [{kind: sock}]}")
+
+
+def test_cloth_thrown_through_the_real_washer_door_ends_in_the_drum():
+    """The washer model's own collision geometry (from the scene graph) holds the cloth."""
+    from stations.cloth_setup import default_collider_poses
+    from stations.station import station_plant
+    from systems.cloth.garments import GARMENTS
+    from systems.cloth.model import build_model
+    from systems.cloth.scene_graph_colliders import colliders_from_scene_graph
+    from systems.cloth.solver import step
+    from systems.cloth.state import ClothParams, ClothState
+
+    _, station = _station("washer_loading", "default", "", cameras=())
+    plant = station_plant(station)
+    scene_graph = station.GetSubsystemByName("scene_graph")
+    scene = colliders_from_scene_graph(scene_graph.model_inspector())
+    X_WS = default_collider_poses(plant, scene_graph, scene.geometry_ids)
+    X_WO = plant.GetFrameByName("drum_opening_center", plant.GetModelInstanceByName("washer")
+                                ).CalcPoseInWorld(plant.CreateDefaultContext())
+    into = -X_WO.rotation().col(0)  # +x of the opening frame points out of the washer
+    model = build_model([GARMENTS["osawa_rectangle"]])
+    start = (model.mesh.rest_positions - model.mesh.rest_positions.mean(axis=0)
+             + X_WO.translation() - 0.2 * into)
+    state = ClothState.at_rest(model, start)
+    state = ClothState(state.positions, np.tile(2.0 * into + [0, 0, 0.4], (model.n_particles, 1)),
+                       state.rest_length, state.rest_angle)
+    for _ in range(150):
+        state = step(model, state, ClothParams(), scene.colliders, X_WS, 0.01).state
+    p_O = (state.positions - X_WO.translation()) @ X_WO.rotation().matrix()
+    assert np.all(p_O[:, 0] < 0.0), "every particle is past the door plane"
+    # The drum wall is 24 flat staves tangent to the Ø 0.50 m cylinder: between staves the
+    # wall lies up to 0.25 (1/cos 7.5° − 1) ≈ 2 mm further out, plus half the cloth thickness.
+    assert np.all(np.hypot(p_O[:, 1], p_O[:, 2]) < 0.255), "and inside the drum's wall"
+    centre_O = X_WO.inverse() @ plant.GetFrameByName(
+        "drum_center", plant.GetModelInstanceByName("washer")).CalcPoseInWorld(
+        plant.CreateDefaultContext()).translation()
+    assert np.all(p_O[:, 0] > 2 * centre_O[0] - 0.005), "and in front of its back wall"
