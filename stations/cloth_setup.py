@@ -25,7 +25,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import PrismaticJoint
 from pydrake.systems.framework import DiagramBuilder
 
-from stations.scenario import PLACEMENTS, GarmentConfig, Scenario
+from stations.scenario import GarmentConfig, Scenario
 from systems.cloth.cloth_meshcat import ClothMeshcatVisualizer
 from systems.cloth.cloth_system import ClothGripper, ClothIron, ClothSystem
 from systems.cloth.colliders import Colliders
@@ -50,22 +50,10 @@ class ClothWiring:
     scene: Scene
 
 
-def garment_specs(garments: list[GarmentConfig], where: str = "garments") -> list[GarmentSpec]:
-    """The library specs of the scenario's garment entries (``count`` copies each)."""
-    specs = []
-    for i, g in enumerate(garments):
-        if g.kind not in GARMENTS:
-            raise ValueError(f"{where}[{i}].kind: unknown garment '{g.kind}' "
-                             f"(known: {', '.join(GARMENTS)})")
-        if g.placement not in PLACEMENTS:
-            raise ValueError(f"{where}[{i}].placement: unknown placement '{g.placement}' "
-                             f"(known: {', '.join(PLACEMENTS)})")
-        if g.count < 1:
-            raise ValueError(f"{where}[{i}].count must be >= 1, got {g.count}")
-        specs += [GARMENTS[g.kind]] * g.count
-    if len({g.placement for g in garments}) > 1:
-        raise ValueError(f"{where}: all garments of a scenario share one placement")
-    return specs
+def garment_specs(garments: list[GarmentConfig]) -> list[GarmentSpec]:
+    """The library specs of the scenario's garment entries (``count`` copies each); the
+    entries were validated with the scenario (``stations.scenario.validate_scenario``)."""
+    return [GARMENTS[g.kind] for g in garments for _ in range(g.count)]
 
 
 def _frame_pose(plant: MultibodyPlant, context, model: str, frame: str) -> RigidTransform:

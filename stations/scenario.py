@@ -200,5 +200,9 @@ def validate_scenario(scenario: Scenario, where: str) -> None:
         if garment.placement not in PLACEMENTS:
             raise ScenarioError(f"{where}: garments[{i}].placement: unknown placement "
                                 f"'{garment.placement}' (known: {', '.join(PLACEMENTS)})")
+        if garment.count < 1:
+            raise ScenarioError(f"{where}: garments[{i}].count must be >= 1, got {garment.count}")
+    if len({g.placement for g in scenario.garments}) > 1:
+        raise ScenarioError(f"{where}: garments: all garments of a scenario share one placement")
     if not scenario.simulation_duration > 0:
         raise ScenarioError(f"{where}: simulation_duration must be > 0")

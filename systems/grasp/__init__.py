@@ -16,7 +16,7 @@ explicit empty result with its ``status`` and ``reason``.
 """
 
 from systems.grasp.bin_segmentation import BinParams, BinSegmentation, segment_bin, segment_scene
-from systems.grasp.cloud import Intrinsics, depth_to_points, read_organized_pcd
+from systems.grasp.cloud import CameraIntrinsics, depth_to_points, read_organized_pcd
 from systems.grasp.entropy_method import (
     EntropyGraspParams,
     EntropyPipeline,
@@ -39,6 +39,7 @@ __all__ = [
     "METHODS",
     "BinParams",
     "BinSegmentation",
+    "CameraIntrinsics",
     "CurveParams",
     "EntropyGraspParams",
     "EntropyPipeline",
@@ -46,7 +47,6 @@ __all__ = [
     "GraspMaps",
     "GraspResult",
     "GraspSelector",
-    "Intrinsics",
     "MgacParams",
     "PoseParams",
     "WrinklednessParams",

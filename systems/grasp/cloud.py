@@ -10,58 +10,18 @@ such grids; an unorganized cloud is first resampled onto one (:func:`rasterize_t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import open3d as o3d
 from numpy.typing import ArrayLike, NDArray
 
+from systems.camera import CameraIntrinsics
+
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics in pixels (Drake's ``CameraInfo`` convention: pixel (u, v) = (col,
-    row), ``u = fx x / z + cx``)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value <= 0:
-                raise ValueError(f"intrinsics.{name} must be a positive integer, got {value!r}")
-        for name in ("fx", "fy"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"intrinsics.{name} must be finite and positive, got {value!r}")
-        for name in ("cx", "cy"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"intrinsics.{name} must be finite, got {getattr(self, name)!r}")
-
-    @classmethod
-    def from_camera_info(cls, info) -> Intrinsics:
-        """From a ``pydrake.systems.sensors.CameraInfo`` (duck-typed, no pydrake import)."""
-        return cls(
-            int(info.width()), int(info.height()), float(info.focal_x()),
-            float(info.focal_y()), float(info.center_x()), float(info.center_y()),
-        )
-
-    @classmethod
-    def from_fov(cls, width: int, height: int, fov_x_deg: float, fov_y_deg: float) -> Intrinsics:
-        """Centred pinhole with the given full fields of view (Drake's ``FovDegrees``)."""
-        fx = width / 2.0 / math.tan(math.radians(fov_x_deg) / 2.0)
-        fy = height / 2.0 / math.tan(math.radians(fov_y_deg) / 2.0)
-        return cls(width, height, fx, fy, width / 2.0 - 0.5, height / 2.0 - 0.5)
-
-
-def depth_to_points(depth: ArrayLike, intrinsics: Intrinsics) -> FloatArray:
+def depth_to_points(depth: ArrayLike, intrinsics: CameraIntrinsics) -> FloatArray:
     """Back-projects a depth image [m] to an organized grid in the camera frame.
 
     ``P(v, u) = ((u − cx) z / fx, (v − cy) z / fy, z)``. Pixels that are NaN, ±inf, 0 or

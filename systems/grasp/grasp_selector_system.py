@@ -16,7 +16,7 @@ from pydrake.systems.sensors import (
     ImageRgba8U,
 )
 
-from systems.grasp.cloud import Intrinsics, depth_to_points
+from systems.grasp.cloud import CameraIntrinsics, depth_to_points
 from systems.grasp.entropy_method import EntropyGraspParams, select_grasps_entropy
 from systems.grasp.mgac import MgacParams, select_grasps_mgac
 from systems.grasp.types import METHODS, STATUS_EMPTY_INPUT, GraspMaps, GraspResult
@@ -70,7 +70,7 @@ class GraspSelector(LeafSystem):
 
     def __init__(
         self,
-        camera_info: CameraInfo | Intrinsics,
+        camera_info: CameraInfo | CameraIntrinsics,
         method: str = "entropy",
         params: Params | None = None,
         *,
@@ -93,8 +93,8 @@ class GraspSelector(LeafSystem):
         if method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {method!r}")
         self._intrinsics = (
-            camera_info if isinstance(camera_info, Intrinsics)
-            else Intrinsics.from_camera_info(camera_info)
+            camera_info if isinstance(camera_info, CameraIntrinsics)
+            else CameraIntrinsics.from_camera_info(camera_info)
         )
         params = params if params is not None else _DEFAULT_PARAMS[method]()
         if not isinstance(params, _PARAM_TYPES[method]):
@@ -151,7 +151,7 @@ class GraspSelector(LeafSystem):
         return self._method
 
     @property
-    def intrinsics(self) -> Intrinsics:
+    def intrinsics(self) -> CameraIntrinsics:
         return self._intrinsics
 
     # -- the one computation -----------------------------------------------------------------

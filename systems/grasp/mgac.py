@@ -32,7 +32,7 @@ from skimage.segmentation import (
     morphological_geodesic_active_contour,
 )
 
-from systems.grasp.cloud import FloatArray, Intrinsics, as_transform, up_in_frame
+from systems.grasp.cloud import CameraIntrinsics, FloatArray, as_transform, up_in_frame
 from systems.grasp.types import (
     STATUS_EMPTY_INPUT,
     STATUS_NO_CLUSTER,
@@ -208,7 +208,7 @@ def merge_clusters(
     return out
 
 
-def pixel_areas_m2(depth: FloatArray, intrinsics: Intrinsics) -> FloatArray:
+def pixel_areas_m2(depth: FloatArray, intrinsics: CameraIntrinsics) -> FloatArray:
     """Area [m²] a pixel covers on a surface facing the camera: ``(z/fx)(z/fy)``; NaN where
     the depth is invalid."""
     with np.errstate(invalid="ignore"):
@@ -280,7 +280,7 @@ class MgacClusters:
 
 
 def find_clusters(
-    rgb_roi: FloatArray, depth_roi: FloatArray, intrinsics: Intrinsics, params: MgacParams
+    rgb_roi: FloatArray, depth_roi: FloatArray, intrinsics: CameraIntrinsics, params: MgacParams
 ) -> MgacClusters:
     """Steps 1–3 on the basket ROI: SW-filter, MGAC from the seed lattice, drop clusters of
     basket colour, merge."""
@@ -326,7 +326,7 @@ def find_clusters(
 def select_grasps_mgac(
     rgb: ArrayLike,
     depth: ArrayLike,
-    intrinsics: Intrinsics,
+    intrinsics: CameraIntrinsics,
     *,
     X_WC: object | None = None,
     roi: tuple[int, int, int, int] | None = None,

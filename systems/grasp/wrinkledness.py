@@ -25,7 +25,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from systems.grasp import kernels
-from systems.grasp.cloud import FloatArray, Intrinsics, as_transform, depth_to_points, up_in_frame
+from systems.grasp.cloud import (
+    CameraIntrinsics,
+    FloatArray,
+    as_transform,
+    depth_to_points,
+    up_in_frame,
+)
 from systems.grasp.surface import angle_bin_labels, mls_smooth
 from systems.grasp.types import (
     STATUS_EMPTY_INPUT,
@@ -109,7 +115,7 @@ def wrinkledness_from_points(
 
 def wrinkledness_map(
     depth: ArrayLike,
-    intrinsics: Intrinsics,
+    intrinsics: CameraIntrinsics,
     params: WrinklednessParams | None = None,
     mask: NDArray[np.bool_] | None = None,
 ) -> FloatArray:
@@ -155,7 +161,7 @@ def highest_wrinkledness_point(
 
 def select_grasps_wrinkledness(
     depth: ArrayLike,
-    intrinsics: Intrinsics,
+    intrinsics: CameraIntrinsics,
     *,
     X_WC: object | None = None,
     mask: NDArray[np.bool_] | None = None,

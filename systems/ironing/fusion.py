@@ -14,40 +14,12 @@ Depth images are in metres, the camera frame C is Drake's / OpenCV's (+X right, 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
 import open3d.core as o3c
 
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Pinhole intrinsics: image ``width`` × ``height`` pixels, focal lengths and principal
-    point in pixels."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    def __post_init__(self) -> None:
-        if self.width < 1 or self.height < 1:
-            raise ValueError(f"image size must be positive, got {self.width}×{self.height}")
-        if not (self.fx > 0 and self.fy > 0):
-            raise ValueError(f"focal lengths must be positive, got {self.fx}, {self.fy}")
-
-    @classmethod
-    def from_camera_info(cls, info) -> CameraIntrinsics:
-        """From a ``pydrake.systems.sensors.CameraInfo``."""
-        return cls(int(info.width()), int(info.height()), float(info.focal_x()),
-                   float(info.focal_y()), float(info.center_x()), float(info.center_y()))
-
-    def to_open3d(self) -> o3d.camera.PinholeCameraIntrinsic:
-        return o3d.camera.PinholeCameraIntrinsic(self.width, self.height, self.fx, self.fy,
-                                                 self.cx, self.cy)
+from systems.camera import CameraIntrinsics
 
 
 def as_pose_matrix(X_WC) -> np.ndarray:

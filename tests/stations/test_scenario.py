@@ -99,3 +99,13 @@ def test_unknown_depth_sensor_is_named(tmp_scenario):
     )
     with pytest.raises(ScenarioError, match=r"depth_noise\.cam\.sensor.*kinect_v9"):
         load_scenario(filename=path, scenario_name="default")
+
+
+@pytest.mark.parametrize(("garments", "key"), [
+    ("[{kind: towel, placement: attic}]", r"garments\[0\]\.placement.*attic"),
+    ("[{kind: towel, count: 0}]", r"garments\[0\]\.count"),
+    ("[{kind: towel, placement: basket}, {kind: polo, placement: table}]", "one placement"),
+])
+def test_bad_garments_are_named(garments, key):
+    with pytest.raises(ScenarioError, match=key):
+        load_scenario(scenario_text=f"{{garments: {garments}}}")

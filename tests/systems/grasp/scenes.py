@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from systems.grasp.cloud import Intrinsics
+from systems.grasp.cloud import CameraIntrinsics
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 # The bin-picking scenario's Pico Flexx: 224 × 171, 62° × 45°.
-PICO = Intrinsics.from_fov(224, 171, 62.0, 45.0)
+PICO = CameraIntrinsics.from_fov(224, 171, 62.0, 45.0)
 
 
 def X_WC(distance_m: float) -> np.ndarray:
@@ -114,7 +114,7 @@ def grid_from_heights(
 
 
 def render_depth(
-    h: HeightFn, intrinsics: Intrinsics, distance_m: float, *, z_min: float | None = None,
+    h: HeightFn, intrinsics: CameraIntrinsics, distance_m: float, *, z_min: float | None = None,
     z_max: float | None = None, step: float = 0.001,
 ) -> np.ndarray:
     """Pinhole depth image [m] (float32) of a height field by ray marching: the first depth

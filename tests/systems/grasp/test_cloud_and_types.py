@@ -13,7 +13,7 @@ REAL = Path(__file__).resolve().parents[4] / "shared" / "data" / "real" / "texti
 
 
 def test_depth_to_points():
-    k = mut.Intrinsics(4, 3, 2.0, 4.0, 1.5, 1.0)
+    k = mut.CameraIntrinsics(4, 3, 2.0, 4.0, 1.5, 1.0)
     depth = np.full((3, 4), 2.0)
     depth[0, 0] = np.nan
     depth[0, 1] = 0.0
@@ -24,9 +24,9 @@ def test_depth_to_points():
     with pytest.raises(ValueError, match="depth"):
         mut.depth_to_points(np.zeros((4, 3)), k)
     with pytest.raises(ValueError, match="fx"):
-        mut.Intrinsics(4, 3, -1.0, 1.0, 0.0, 0.0)
+        mut.CameraIntrinsics(4, 3, -1.0, 1.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="width"):
-        mut.Intrinsics(0, 3, 1.0, 1.0, 0.0, 0.0)
+        mut.CameraIntrinsics(0, 3, 1.0, 1.0, 0.0, 0.0)
 
 
 def test_fov_intrinsics_match_the_scenario_camera():
@@ -36,8 +36,7 @@ def test_fov_intrinsics_match_the_scenario_camera():
 
 def test_read_organized_pcd():
     path = REAL / "towel02_2_fold.pcd"
-    if not path.exists():
-        pytest.skip(f"{path} not present")
+    assert path.exists(), f"{path} not present (shared/ must lie beside the checkout)"
     grid, rgb = mut.read_organized_pcd(path)
     assert grid.shape == (480, 640, 3) and rgb.shape == (480, 640, 3)
     z = grid[..., 2]

@@ -202,8 +202,7 @@ def test_pinhole_frame_timing_and_steps():
 
 def test_real_textile_capture():
     path = REAL / "towel01_1_fold.pcd"
-    if not path.exists():
-        pytest.skip(f"{path} not present")
+    assert path.exists(), f"{path} not present (shared/ must lie beside the checkout)"
     grid, _ = read_organized_pcd(path)
     assert grid.shape == (480, 640, 3)
     pl = mut.entropy_pipeline(grid)

@@ -16,7 +16,7 @@ from stations.cameras import camera_info
 from stations.scenario import load_scenario
 from stations.station import hold_default_commands, make_station
 from systems.grasp import GraspSelector, entropy_pipeline
-from systems.grasp.cloud import Intrinsics, depth_to_points
+from systems.grasp.cloud import CameraIntrinsics, depth_to_points
 from systems.grasp.types import STATUS_FLAT
 
 SCENARIOS = Path(__file__).resolve().parents[3] / "models" / "scenarios"
@@ -49,7 +49,7 @@ def test_empty_basket_is_found_and_gives_an_empty_result(scenario_name):
     st_context = station.GetMyContextFromRoot(context)
     depth = station.GetOutputPort("bin_camera.depth_image").Eval(st_context).data[:, :, 0]
     X_WC = station.GetOutputPort("bin_camera.body_pose_in_world").Eval(st_context)
-    pl = entropy_pipeline(depth_to_points(depth, Intrinsics.from_camera_info(
+    pl = entropy_pipeline(depth_to_points(depth, CameraIntrinsics.from_camera_info(
         camera_info(config))), X_WC=X_WC)
     assert pl.segmentation.found, pl.segmentation.reason
     X = X_WC.GetAsMatrix4()

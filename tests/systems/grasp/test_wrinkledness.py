@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from systems.grasp import wrinkledness as mut
-from systems.grasp.cloud import Intrinsics
+from systems.grasp.cloud import CameraIntrinsics
 from systems.grasp.types import STATUS_EMPTY_INPUT, STATUS_FLAT, STATUS_OK
 from tests.systems.grasp import scenes
 
-K = Intrinsics(120, 90, 150.0, 150.0, 59.5, 44.5)
+K = CameraIntrinsics(120, 90, 150.0, 150.0, 59.5, 44.5)
 D = 0.7
 
 

@@ -14,7 +14,11 @@ from systems.ironing.planner import plan_ironing
 
 DATA = Path(__file__).resolve().parents[4] / "shared" / "data" / "real" / "textiles"
 PCDS = sorted(DATA.glob("*.pcd"))
-pytestmark = pytest.mark.skipif(not PCDS, reason=f"no real captures in {DATA}")
+
+
+def test_the_real_captures_are_there():
+    """shared/ lies beside the checkout (as in CI); its captures must not silently vanish."""
+    assert len(PCDS) >= 3, f"no real captures in {DATA}"
 
 # The captures are in the camera frame (optical axis down onto the table). World frame: the
 # camera 1.2 m above the origin looking straight down, so Z is up.
@@ -67,8 +71,7 @@ def test_pipeline_on_real_clouds_gives_a_plan_or_a_reason(path):
 def test_depth_only_capture_runs_without_colour():
     """polo01_1_fold.mat: 640 lines × 480 depths in mm (transpose to 480 × 640), 0 invalid."""
     path = DATA / "polo01_1_fold.mat"
-    if not path.exists():
-        pytest.skip("no polo depth capture")
+    assert path.exists(), f"no polo depth capture at {path}"
     depth = np.loadtxt(path).T / 1000.0
     assert depth.shape == (480, 640)
     K = CameraIntrinsics(640, 480, 525.0, 525.0, 319.5, 239.5)
