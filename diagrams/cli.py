@@ -3,6 +3,8 @@
 ``laundry run TASK [--seed N] [--episodes K] [--garments G] [--scenario-file F]
 [--scenario-name S] [--scenario-text YAML] [--out DIR] [--meshcat] [--hardware]``
 
+``laundry perceive METHOD INPUT [--out DIR] [--intrinsics fx,fy,cx,cy] [--camera-pose ...]``
+
 Exit status 0 when the run completed (whatever the task's outcome), 2 with a one-line reason
 on bad input.
 """
@@ -45,6 +47,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--hardware", action="store_true",
                      help="run against hardware driver interfaces")
     run.add_argument("--no-progress", action="store_true")
+    perceive = commands.add_parser("perceive", help="run a perception method on a capture")
+    perceive.add_argument("method", choices=("wild", "grasp"))
+    perceive.add_argument("input", type=Path, help="PCD/PLY cloud or 16-bit depth PNG (mm)")
+    perceive.add_argument("--out", type=Path, default=None, help="output folder "
+                          "(out/perceive/METHOD/)")
+    perceive.add_argument("--intrinsics", default=None, help="fx,fy,cx,cy for a depth PNG")
+    perceive.add_argument("--camera-pose", default=None,
+                          help="x,y,z,roll,pitch,yaw (m, deg) of the camera in a z-up world; "
+                               "default 1.2 m above the origin looking down")
     return parser
 
 
@@ -110,8 +121,16 @@ def run_task(args: argparse.Namespace) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        metrics = run_task(args)
-    except (UsageError, ScenarioError, FileNotFoundError) as e:
+        if args.command == "perceive":
+            from diagrams.perceive import perceive
+
+            metrics = perceive(args.method, args.input,
+                               args.out or Path("out") / "perceive" / args.method,
+                               camera_pose_text=args.camera_pose,
+                               intrinsics_text=args.intrinsics)
+        else:
+            metrics = run_task(args)
+    except (UsageError, ScenarioError, FileNotFoundError, ValueError) as e:
         print(f"laundry: {e}", file=sys.stderr)
         return 2
     print(json.dumps(metrics))

@@ -1,0 +1,164 @@
+"""``laundry perceive METHOD INPUT``: a perception method on a user's own capture.
+
+INPUT is a PCD or PLY point cloud (camera frame, metres; an organized PCD keeps its rows and
+columns) or a 16-bit depth PNG in millimetres with ``--intrinsics fx,fy,cx,cy``. The camera
+pose ``--camera-pose x,y,z,roll,pitch,yaw`` (m, degrees; default: 1.2 m above the origin
+looking straight down) puts the capture in a world frame whose z is up. Writes
+``DIR/result.json`` and pictures (ARCHITECTURE §10):
+
+* ``wild`` → ``wrinkleness``, ``path_m`` (world waypoints), ``path_px`` ([row, col] in the
+  input's grid; null for an unorganized cloud), or ``status``/``reason`` when there is
+  nothing to iron; ``wild.png``, ``wrinkle_mask.png``, ``path.png``;
+* ``grasp`` → ``grasps: [{position_m, rotation_matrix, score, method}]`` (world frame), or
+  an empty list with ``status``/``reason``; ``entropy.png``, ``grasps.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import open3d as o3d
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from systems.camera import CameraIntrinsics
+from systems.grasp.cloud import depth_to_points, read_organized_pcd
+from systems.grasp.entropy_method import select_grasps_entropy
+from systems.ironing.planner import plan_ironing
+
+METHODS = ("wild", "grasp")
+DEFAULT_CAMERA_POSE = (0.0, 0.0, 1.2, 180.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Capture:
+    """A capture as an (H, W, 3) grid of camera-frame points (NaN = no return; H = 1 for an
+    unorganized cloud), its colours (or None) and the camera pose."""
+
+    points_C: np.ndarray
+    colors: np.ndarray | None
+    X_WC: RigidTransform
+    organized: bool
+
+    def points_W(self) -> np.ndarray:
+        X = self.X_WC.GetAsMatrix4()
+        return self.points_C.reshape(-1, 3) @ X[:3, :3].T + X[:3, 3]
+
+
+def parse_floats(text: str, n: int, name: str) -> list[float]:
+    """``n`` comma-separated numbers, or a ValueError naming the option."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{name}: expected {n} comma-separated numbers, got '{text}'") from None
+    if len(values) != n or not all(np.isfinite(values)):
+        raise ValueError(f"{name}: expected {n} finite comma-separated numbers, got '{text}'")
+    return values
+
+
+def camera_pose(values: list[float]) -> RigidTransform:
+    x, y, z, roll, pitch, yaw = values
+    return RigidTransform(RollPitchYaw(np.radians([roll, pitch, yaw])), [x, y, z])
+
+
+def load_capture(path: Path, X_WC: RigidTransform, intrinsics: list[float] | None) -> Capture:
+    """Reads INPUT (see the module docstring); raises ValueError naming the file."""
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file")
+    suffix = path.suffix.lower()
+    if suffix == ".pcd":
+        grid, rgb = read_organized_pcd(path)
+        return Capture(grid, rgb, X_WC, organized=grid.shape[0] > 1)
+    if suffix == ".ply":
+        cloud = o3d.io.read_point_cloud(str(path), remove_nan_points=False)
+        points = np.asarray(cloud.points, dtype=np.float64)
+        if len(points) == 0:
+            raise ValueError(f"{path}: the cloud has no points")
+        colors = (np.asarray(cloud.colors) * 255).astype(np.uint8) if cloud.has_colors() else None
+        return Capture(points[None], None if colors is None else colors[None], X_WC, False)
+    if suffix == ".png":
+        if intrinsics is None:
+            raise ValueError(f"{path}: a depth PNG needs --intrinsics fx,fy,cx,cy")
+        depth_mm = cv2.imread(str(path), cv2.IMREAD_ANYDEPTH)
+        if depth_mm is None or depth_mm.ndim != 2 or depth_mm.dtype != np.uint16:
+            raise ValueError(f"{path}: expected a single-channel 16-bit depth PNG in mm")
+        h, w = depth_mm.shape
+        k = CameraIntrinsics(w, h, *intrinsics)
+        depth = depth_mm.astype(np.float64) / 1000.0
+        depth[depth_mm == 0] = np.nan
+        return Capture(depth_to_points(depth, k), None, X_WC, organized=True)
+    raise ValueError(f"{path}: unsupported input '{suffix}' (PCD, PLY or a 16-bit depth PNG)")
+
+
+def _colormap(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    finite = np.isfinite(values)
+    scaled = np.clip(np.nan_to_num((values - lo) / max(hi - lo, 1e-9)), 0, 1)
+    picture = cv2.applyColorMap((255 * scaled).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
+    picture[~finite] = 0
+    return picture
+
+
+def perceive_wild(capture: Capture, out: Path) -> dict:
+    """WiLD on the capture: the ironing plan as ``result.json`` fields, and its pictures."""
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(capture.points_W()))
+    if capture.colors is not None:
+        cloud.colors = o3d.utility.Vector3dVector(capture.colors.reshape(-1, 3) / 255.0)
+    plan = plan_ironing(cloud)
+    width = capture.points_C.shape[1]
+    result = {"method": "wild", "wrinkleness": _finite_or_none(plan.wrinkleness),
+              "path_m": np.asarray(plan.path_W).tolist(),
+              "path_px": ([list(divmod(int(i), width)) for i in plan.path_input_index]
+                          if capture.organized else None)}
+    if plan.is_empty:
+        result.update(status="empty", reason=plan.reason)
+    else:
+        result.update(status="ok", reason="")
+    if plan.wild_image is not None and np.size(plan.wild_image):
+        cv2.imwrite(str(out / "wild.png"), _colormap(np.asarray(plan.wild_image), -1.0, 1.0))
+        mask = (np.asarray(plan.wrinkle_mask, dtype=bool) * 255).astype(np.uint8)
+        cv2.imwrite(str(out / "wrinkle_mask.png"), mask)
+        path = cv2.cvtColor(mask // 3, cv2.COLOR_GRAY2BGR)
+        for r, c in np.asarray(plan.path_px, dtype=int).reshape(-1, 2):
+            cv2.circle(path, (int(c), int(r)), 1, (0, 0, 255), -1)
+        cv2.imwrite(str(out / "path.png"), path)
+    return result
+
+
+def perceive_grasp(capture: Capture, out: Path) -> dict:
+    """The point-cloud (entropy) grasp selector on the capture, in the world frame."""
+    result = select_grasps_entropy(capture.points_C, X_WC=capture.X_WC)
+    record = {"method": "grasp", **result.as_dict()}
+    if result.maps is not None:
+        score = np.asarray(result.maps.score, dtype=np.float64)
+        picture = _colormap(score, 0.0, 1.0)
+        cv2.imwrite(str(out / "entropy.png"), picture)
+        for c in result.candidates:
+            if c.pixel_rc is not None:
+                r, col = (int(v) // result.maps.stride for v in c.pixel_rc)
+                cv2.drawMarker(picture, (col, r), (0, 0, 255), cv2.MARKER_CROSS, 12, 2)
+        cv2.imwrite(str(out / "grasps.png"), picture)
+    return record
+
+
+def _finite_or_none(value) -> float | None:
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def perceive(method: str, input_path: Path, out: Path, *, camera_pose_text: str | None = None,
+             intrinsics_text: str | None = None) -> dict:
+    """Runs ``method`` on ``input_path`` and writes ``out/result.json``; returns the record."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    pose = camera_pose(parse_floats(camera_pose_text, 6, "--camera-pose")
+                       if camera_pose_text else list(DEFAULT_CAMERA_POSE))
+    intrinsics = parse_floats(intrinsics_text, 4, "--intrinsics") if intrinsics_text else None
+    capture = load_capture(Path(input_path), pose, intrinsics)
+    out.mkdir(parents=True, exist_ok=True)
+    record = (perceive_wild if method == "wild" else perceive_grasp)(capture, out)
+    record["input"] = str(input_path)
+    (out / "result.json").write_text(json.dumps(record, indent=2) + "\n")
+    return record

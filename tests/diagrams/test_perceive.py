@@ -1,0 +1,70 @@
+"""`laundry perceive`: perception methods on a user's capture, result.json and pictures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from diagrams.cli import main
+
+REAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "real" / "textiles"
+
+
+def _run(capsys, *argv) -> tuple[int, str]:
+    status = main(["perceive", *map(str, argv)])
+    return status, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("method", ["wild", "grasp"])
+def test_perceive_on_a_real_kinect_cloud(method, tmp_path, capsys):
+    capture = REAL / "towel01_1_fold.pcd"
+    assert capture.is_file(), f"{capture} missing (shared/ must lie beside the checkout)"
+    status, err = _run(capsys, method, capture, "--out", tmp_path)
+    assert status == 0, err
+    result = json.loads((tmp_path / "result.json").read_text())
+    assert result["method"] == method
+    assert result["status"] in ("ok", "empty", "empty_input", "no_bin", "flat", "no_wrinkle")
+    assert (result["status"] == "ok") != bool(result["reason"])
+    if method == "wild":
+        assert {"wrinkleness", "path_m", "path_px"} <= result.keys()
+        assert len(result["path_m"]) == len(result["path_px"])
+        for row, col in result["path_px"]:
+            assert 0 <= row < 480 and 0 <= col < 640
+        assert (tmp_path / "wild.png").is_file() and (tmp_path / "path.png").is_file()
+    else:
+        for grasp in result["grasps"]:
+            R = np.array(grasp["rotation_matrix"])
+            assert np.allclose(R.T @ R, np.eye(3), atol=1e-6)
+            assert np.isfinite(grasp["position_m"]).all()
+        assert (tmp_path / "entropy.png").is_file()
+
+
+def test_perceive_on_a_depth_png_of_a_flat_table_finds_nothing_to_iron(tmp_path, capsys):
+    depth_mm = np.full((120, 160), 1000, dtype=np.uint16)  # a plane 1 m from the camera
+    png = tmp_path / "flat.png"
+    cv2.imwrite(str(png), depth_mm)
+    status, err = _run(capsys, "wild", png, "--intrinsics", "140,140,79.5,59.5",
+                       "--out", tmp_path / "out")
+    assert status == 0, err
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert result["status"] == "empty" and result["reason"] and result["path_m"] == []
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["wild", "/nonexistent/cloud.pcd"], "no such file"),
+    (["wild", "depth.png"], "--intrinsics"),
+    (["grasp", "cloud.xyz"], "unsupported input"),
+    (["wild", "flat.png", "--intrinsics", "1,2,3"], "--intrinsics"),
+])
+def test_bad_input_exits_2_with_one_line(argv, words, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("depth.png", "flat.png"):
+        cv2.imwrite(str(tmp_path / name), np.ones((4, 4), np.uint16))
+    (tmp_path / "cloud.xyz").touch()
+    status, err = _run(capsys, *argv)
+    assert status == 2
+    assert len(err.strip().splitlines()) == 1 and words in err
