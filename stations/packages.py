@@ -8,6 +8,7 @@ from pydrake.multibody.parsing import PackageMap, Parser
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PACKAGE_NAME = "laundry_station"
+INTERNET_PACKAGES = ("drake_models",)  # Drake fetches these from the internet on first use
 
 
 def add_package(package_map: PackageMap) -> None:
@@ -27,15 +28,15 @@ def resolve_package_url(url: str) -> Path:
     """The file behind a model URL; raises FileNotFoundError naming the URL.
 
     ``package://laundry_station/...`` resolves into ``models/``; ``package://drake/...``
-    into Drake's installed share folder. ``package://drake_models/...`` is refused: those
-    files download from the internet.
+    into Drake's installed share folder. The packages in ``INTERNET_PACKAGES`` are refused:
+    their files download from the internet.
     """
-    if url.startswith("package://drake_models/"):
-        raise FileNotFoundError(f"{url}: drake_models downloads from the internet; not allowed")
     package_map = PackageMap()
     add_package(package_map)
     if url.startswith("package://"):
         package, _, rest = url[len("package://") :].partition("/")
+        if package in INTERNET_PACKAGES:
+            raise FileNotFoundError(f"{url}: '{package}' downloads from the internet; not allowed")
         if not package_map.Contains(package):
             raise FileNotFoundError(f"{url}: unknown package '{package}'")
         path = Path(package_map.GetPath(package)) / rest

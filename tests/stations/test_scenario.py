@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from stations.drivers import GripperDriver, JointPositionDriver
+from stations.packages import INTERNET_PACKAGES
 from stations.scenario import ScenarioError, load_scenario, scenario_file
 from tests.conftest import bundled_scenarios
 
@@ -70,7 +71,7 @@ def test_missing_model_file_names_file_and_key(tmp_scenario):
 def test_internet_models_are_refused(tmp_scenario):
     path = tmp_scenario(
         "default:\n  directives:\n"
-        "    - add_model: {name: x, file: package://drake_models/iiwa_description/x.sdf}\n"
+        f"    - add_model: {{name: x, file: package://{INTERNET_PACKAGES[0]}/iiwa/x.sdf}}\n"
     )
     with pytest.raises(ScenarioError, match="internet"):
         load_scenario(filename=path, scenario_name="default")
