@@ -115,3 +115,69 @@ def test_cloth_thrown_through_the_real_washer_door_ends_in_the_drum():
         "drum_center", plant.GetModelInstanceByName("washer")).CalcPoseInWorld(
         plant.CreateDefaultContext()).translation()
     assert np.all(p_O[:, 0] > 2 * centre_O[0] - 0.005), "and in front of its back wall"
+
+
+def test_closing_the_gripper_pinches_the_cloth_between_its_fingers_and_opening_releases():
+    """ClothSystem's own close/open detection, from the finger frames in the scene graph."""
+    from dataclasses import replace
+
+    from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
+    from pydrake.multibody.plant import AddMultibodyPlant
+    from pydrake.systems.framework import DiagramBuilder
+
+    from stations.cloth_setup import cloth_grippers, default_collider_poses
+    from stations.drivers import GripperDriver, apply_gripper_driver
+    from stations.packages import make_parser
+    from systems.cloth.cloth_system import ClothSystem
+    from systems.cloth.garments import GARMENTS
+    from systems.cloth.scene_graph_colliders import colliders_from_scene_graph
+    from systems.cloth.scenes import hang_by_corner
+
+    scenario = load_scenario(scenario_text="""{
+      directives: [
+        {add_model: {name: gripper, file: package://laundry_station/grippers/parallel_gripper.sdf,
+          default_joint_positions: {left_finger_sliding_joint: [-0.04],
+                                    right_finger_sliding_joint: [0.04]}}},
+        {add_weld: {parent: world, child: gripper::mount,
+          X_PC: {translation: [0, 0, 1.0], rotation: !Rpy {deg: [180, 0, 0]}}}}]}""")
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant,
+                           make_parser(plant))
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])  # the cloth floats
+    plant.Finalize()
+    apply_gripper_driver("gripper", GripperDriver(), plant, builder)
+    (gripper,) = cloth_grippers(plant, scene_graph, ["gripper"])
+    scene_colliders = colliders_from_scene_graph(scene_graph.model_inspector())
+    X_WS = default_collider_poses(plant, scene_graph, scene_colliders.geometry_ids)
+    X_WG = (plant.EvalBodyPoseInWorld(plant.CreateDefaultContext(),
+                                      plant.GetBodyFromFrameId(gripper.body_frame))
+            .GetAsMatrix4() @ gripper.X_BG)
+    params = replace(hang_by_corner(GARMENTS["osawa_rectangle"], X_WG, scene_colliders.colliders,
+                                    X_WS, settle_s=0.0).params, gravity_m_s2=(0.0, 0.0, 0.0))
+    scene = hang_by_corner(GARMENTS["osawa_rectangle"], X_WG, scene_colliders.colliders, X_WS,
+                           settle_s=0.0, params=params)
+    cloth = builder.AddSystem(ClothSystem(scene.model, scene.state, params, scene_graph,
+                                          grippers=(gripper,)))  # no initial pinch
+    builder.Connect(scene_graph.get_query_output_port(), cloth.GetInputPort("query_object"))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    cloth.GetInputPort("contact_results"))
+    builder.Connect(cloth.GetOutputPort("configuration"),
+                    scene_graph.get_source_configuration_port(cloth.source_id))
+    builder.ConnectInput("gripper.force_limit", cloth.GetInputPort("gripper.grip_force"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    diagram.GetInputPort("gripper.force_limit").FixValue(context, [40.0])
+    command = diagram.GetInputPort("gripper.position")
+    command.FixValue(context, [0.08])
+    simulator.AdvanceTo(0.2)
+    attached = cloth.GetOutputPort("attached")
+    assert len(attached.Eval(cloth.GetMyContextFromRoot(context))["gripper"]) == 0, "open"
+    command.FixValue(context, [0.0])
+    simulator.AdvanceTo(1.0)
+    pinched = attached.Eval(cloth.GetMyContextFromRoot(context))["gripper"]
+    assert len(pinched) > 0, "closing caught the cloth between the pads"
+    command.FixValue(context, [0.08])
+    simulator.AdvanceTo(1.8)
+    assert len(attached.Eval(cloth.GetMyContextFromRoot(context))["gripper"]) == 0, "released"
