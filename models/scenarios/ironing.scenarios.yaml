@@ -17,12 +17,12 @@ default: &default
     - add_model:
         name: arm
         file: package://laundry_station/arm/cobot_a0509.sdf
-        default_joint_positions:
-          joint1: [0.0]
-          joint2: [-0.35]
-          joint3: [1.9]
-          joint4: [0.0]
-          joint5: [1.6]
+        default_joint_positions:  # soleplate flat, 12 cm above the board, beside its middle
+          joint1: [-0.851]
+          joint2: [0.651]
+          joint3: [0.181]
+          joint4: [-0.003]
+          joint5: [2.274]
           joint6: [0.0]
     - add_weld: {parent: pedestal::top_center, child: arm::base_link}
     - add_model: {name: iron, file: package://laundry_station/iron/iron.sdf}
@@ -31,7 +31,7 @@ default: &default
     - add_weld:
         parent: world
         child: board::__model__
-        X_PC: {translation: [0.62, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+        X_PC: {translation: [0.48, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
     # An arm never collides with itself or the tool it carries.
     - add_collision_filter_group:
         name: arm_and_iron
@@ -56,7 +56,7 @@ default: &default
       renderer_name: vtk
       X_PB:
         base_frame: world
-        translation: [0.62, 0.0, 1.95]
+        translation: [0.48, 0.0, 1.95]
         rotation: !Rpy {deg: [180, 0, 90]}
   depth_noise:
     overhead_camera: {sensor: kinect_v2}

@@ -181,3 +181,48 @@ def test_closing_the_gripper_pinches_the_cloth_between_its_fingers_and_opening_r
     command.FixValue(context, [0.08])
     simulator.AdvanceTo(1.8)
     assert len(attached.Eval(cloth.GetMyContextFromRoot(context))["gripper"]) == 0, "released"
+
+
+PRESS_DEPTH_M = 0.05
+
+
+def test_iron_pressed_on_the_board_flattens_the_wrinkle_under_it():
+    """The iron's real contact force with the board (from the plant) drives the ironing."""
+    from systems.planning.tool_ik import solve_tool_ik
+
+    _, station = _station("ironing", "default", "{kind: towel, placement: board, "
+                                 "wrinkles: 1}", cameras=())
+    plant = station.GetSubsystemByName("plant")
+    plant_context = plant.CreateDefaultContext()
+    arm = plant.GetModelInstanceByName("arm")
+    sole = plant.GetFrameByName("soleplate", plant.GetModelInstanceByName("iron"))
+    top = plant.GetFrameByName("top_center", plant.GetModelInstanceByName("board")
+                               ).CalcPoseInWorld(plant_context).translation()
+    truth0 = station.GetOutputPort("cloth.ground_truth").Eval(station.CreateDefaultContext())
+    ridge = truth0.wrinkle_field > 0.05
+    assert ridge.any(), "the generated garment has a wrinkle"
+    centre = truth0.positions[ridge].mean(axis=0)
+    # Command the soleplate into the board over the wrinkle: the arm's PD presses it.
+    target = np.array([centre[0], centre[1], top[2] - PRESS_DEPTH_M])
+    ik = solve_tool_ik(plant, plant_context, arm, sole, target, [0, 0, -1.0],
+                       angle_tolerance_rad=np.radians(1.0))
+    assert ik.success, ik.reason
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    hold_default_commands(station, context)
+    station.GetInputPort("arm.position").FixValue(context, ik.q)
+    simulator.AdvanceTo(2.0)
+    truth = station.GetOutputPort("cloth.ground_truth").Eval(context)
+    X_WI = sole.CalcPoseInWorld(plant.GetMyContextFromRoot(context))
+    p_I = (truth.positions - X_WI.translation()) @ X_WI.rotation().matrix()
+    # Well inside the 0.25 x 0.12 m footprint: every bending constraint around these
+    # particles lies under the soleplate.
+    under = (np.abs(p_I[:, 0]) < 0.08) & (np.abs(p_I[:, 1]) < 0.03)
+    assert (ridge & under).any()
+    flat = truth.wrinkle_field[ridge & under] < 1e-6
+    assert flat.mean() > 0.8, f"only {flat.mean():.0%} of the ironed ridge was heat-set"
+    beyond = (np.abs(p_I[:, 0]) > 0.16) | (np.abs(p_I[:, 1]) > 0.09)  # clear of the footprint
+    elsewhere = ridge & beyond
+    assert (truth.wrinkle_field[elsewhere] > 0.05).any(), "the ridge away from the iron stays"
+    heights = truth.positions[:, 2] - top[2]
+    assert heights[ridge & under].max() < 0.01
