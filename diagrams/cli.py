@@ -96,20 +96,21 @@ def run_task(args: argparse.Namespace) -> dict:
     out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
     station_context = station.GetMyContextFromRoot(simulator.get_context())
     out.files += write_camera_pictures(station, station_context, out.out_dir)
+    garments = sum(g.count for g in scenario.garments)
     metrics = {
         "task": args.task,
         "seed": scenario.random_seed,
         **timing.as_metrics(),
         "build_time_s": round(build_s, 4),
         "mode": "scripted_reach",
-        "garments": 0,
+        "garments": garments,  # the scripted reach loads none of them
         "attempts": 0,
         "complete": 0,
         "partial": 0,
         "fell": 0,
         "recoveries": 0,
-        "garments_left": 0,
-        "all_loaded": True,
+        "garments_left": garments,
+        "all_loaded": garments == 0,
     }
     out.write_metrics(metrics)
     if args.meshcat and sys.stdin.isatty():

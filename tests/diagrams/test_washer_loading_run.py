@@ -28,6 +28,8 @@ def test_run_writes_metrics_replay_and_camera_pictures(run_dir):
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics.keys() >= METRIC_KEYS
     assert metrics["task"] == "washer-loading"
+    assert metrics["garments"] == 3 and metrics["garments_left"] == 3  # the scripted reach
+    assert metrics["attempts"] == 0 and metrics["all_loaded"] is False  # loads nothing
     assert metrics["sim_time_s"] == pytest.approx(1.0)
     assert metrics["real_time_factor"] == pytest.approx(
         metrics["sim_time_s"] / metrics["wall_time_s"], rel=0.01)
