@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import runpy
 from pathlib import Path
 
@@ -19,6 +18,7 @@ def test_there_are_notebooks():
 def test_notebook_runs(notebook, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("LAUNDRY_NOTEBOOK_TEST", "1")
-    namespace = runpy.run_path(str(notebook), run_name="__main__")
-    assert os.listdir(tmp_path), f"{notebook.name} wrote no outputs"
-    assert namespace.get("scenario") is not None
+    runpy.run_path(str(notebook), run_name="__main__")
+    written = [p for p in tmp_path.rglob("*") if p.is_file()]
+    assert written, f"{notebook.name} wrote no outputs"
+    assert any(p.suffix == ".png" for p in written), f"{notebook.name} wrote no pictures"
