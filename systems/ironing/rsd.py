@@ -32,7 +32,7 @@ from systems.ironing.neighbours import (
     normals_for_kernels,
     rsd_min_radius_kernel,
 )
-from systems.ironing.wild import as_points, grid_normals, unit_vector
+from systems.ironing.wild import as_points, grid_normals, points_with_normals, unit_vector
 
 
 @dataclass(frozen=True)
@@ -72,10 +72,7 @@ class RsdResult:
 def compute_rsd_min_radius(points: np.ndarray, normals: np.ndarray,
                            params: RsdParams = RsdParams()) -> tuple[np.ndarray, np.ndarray]:
     """R_min of the RSD at every point, given unit normals (orientation is ignored)."""
-    points = as_points(points)
-    normals = np.asarray(normals, dtype=np.float64)
-    if normals.shape != points.shape:
-        raise ValueError(f"normals {normals.shape} must match points {points.shape}")
+    points, normals = points_with_normals(points, normals)
     if len(points) == 0:
         return np.zeros(0), np.zeros(0, np.int64)
     grid = build_grid(points, params.grid_cell_m)

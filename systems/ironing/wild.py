@@ -109,6 +109,16 @@ def estimate_normals(
     return grid.unsort(normals), grid.unsort(counts)
 
 
+def points_with_normals(points: np.ndarray, normals: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) points and their (N, 3) normals as float arrays; ValueError when they differ."""
+    points = as_points(points)
+    normals = np.asarray(normals, dtype=np.float64)
+    if normals.shape != points.shape:
+        raise ValueError(f"normals {normals.shape} must match points {points.shape}")
+    return points, normals
+
+
 def compute_wild(points: np.ndarray, normals: np.ndarray, radius_m: float = 0.03, *,
                  grid: RadiusGrid | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 7 at every point given oriented unit normals: WiLD (N,) and φ (N,).
@@ -116,10 +126,7 @@ def compute_wild(points: np.ndarray, normals: np.ndarray, radius_m: float = 0.03
     Points whose normal is NaN are neither evaluated (WiLD NaN) nor counted in Φ; a point
     with no neighbour within ``radius_m`` has WiLD NaN.
     """
-    points = as_points(points)
-    normals = np.asarray(normals, dtype=np.float64)
-    if normals.shape != points.shape:
-        raise ValueError(f"normals {normals.shape} must match points {points.shape}")
+    points, normals = points_with_normals(points, normals)
     if len(points) == 0:
         return np.zeros(0), np.zeros(0, np.int64)
     grid = grid if grid is not None else build_grid(points, radius_m / 2)
