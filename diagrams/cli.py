@@ -12,18 +12,27 @@ on bad input.
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
 import json
 import sys
-import time
 from pathlib import Path
 
-from diagrams.camera_pictures import write_camera_pictures
-from diagrams.replay import make_meshcat, save_replay, start_recording
-from diagrams.runner import RunOutputs, make_simulator, simulate
+from diagrams.runner import RunOutputs
+from diagrams.task_run import RunOptions
 from stations.scenario import ScenarioError, load_scenario, scenario_file
 
 TASKS = ("washer-loading", "ironing", "bin-picking", "unfolding", "contour-tracing")
-BUILT_TASKS = ("washer-loading",)
+TASK_MODULES = {task: "diagrams." + task.replace("-", "_") for task in TASKS}
+# Task-specific options: name → (argparse kwargs); each task reads the ones it knows.
+TASK_OPTIONS: dict[str, dict] = {
+    "method": {"help": "bin-picking: grasp method(s), comma-separated "
+                       "(entropy,mgac,wrinkledness)"},
+    "shape": {"help": "contour-tracing: cloth shape (triangle, rectangle, circle)"},
+    "varsigma": {"type": int, "help": "contour-tracing: ς of eq. 4 in pixels (50 or 200)"},
+    "garment": {"help": "unfolding: garment (towel, tshirt, trousers, polo, skirt)"},
+    "folds": {"type": int, "help": "unfolding: number of folds (1 or 2)"},
+}
 
 
 class UsageError(Exception):
@@ -47,6 +56,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--hardware", action="store_true",
                      help="run against hardware driver interfaces")
     run.add_argument("--no-progress", action="store_true")
+    for name, kwargs in TASK_OPTIONS.items():
+        run.add_argument(f"--{name}", default=None, **kwargs)
     perceive = commands.add_parser("perceive", help="run a perception method on a capture")
     perceive.add_argument("method", choices=("wild", "grasp"))
     perceive.add_argument("input", type=Path, help="PCD/PLY cloud or 16-bit depth PNG (mm)")
@@ -59,17 +70,25 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _extra_options(args: argparse.Namespace) -> tuple[tuple[str, str], ...]:
+    return tuple((k, str(v)) for k in TASK_OPTIONS if (v := getattr(args, k, None)) is not None)
+
+
 def run_task(args: argparse.Namespace) -> dict:
     """Runs one ``laundry run`` invocation and returns its metrics (also written to disk)."""
-    if args.task not in BUILT_TASKS:
-        raise UsageError(f"task '{args.task}' is not built yet (built: {', '.join(BUILT_TASKS)})")
+    module_name = TASK_MODULES[args.task]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as e:
+        if e.name != module_name:
+            raise
+        built = [t for t, m in TASK_MODULES.items() if importlib.util.find_spec(m)]
+        raise UsageError(f"task '{args.task}' is not built yet (built: {', '.join(built)})"
+                         ) from None
     if args.hardware:
         raise UsageError("--hardware: hardware mode is not built yet")
-    if args.episodes != 1:
-        raise UsageError(f"--episodes {args.episodes}: task '{args.task}' runs one episode")
-    if args.garments not in (None, 0):
-        raise UsageError("--garments: this task has no garments yet (the cloth model is not in "
-                         "the station)")
+    if args.episodes < 1:
+        raise UsageError(f"--episodes {args.episodes}: must be at least 1")
     scenario = load_scenario(
         filename=args.scenario_file or scenario_file(args.task),
         scenario_name=args.scenario_name,
@@ -77,45 +96,15 @@ def run_task(args: argparse.Namespace) -> dict:
     )
     if args.seed is not None:
         scenario.random_seed = args.seed
+    options = RunOptions(
+        task=args.task, seed=scenario.random_seed, episodes=args.episodes,
+        garments=args.garments, meshcat=args.meshcat, progress=not args.no_progress,
+        hardware=args.hardware, extra=_extra_options(args),
+    )
     out = RunOutputs(args.out or Path("out") / args.task)
-
-    from diagrams.washer_loading import build_washer_loading
-
-    meshcat = make_meshcat()
-    if args.meshcat:
-        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
-    build_start = time.perf_counter()
-    diagram, station, _ = build_washer_loading(scenario, meshcat)
-    build_s = time.perf_counter() - build_start
-    simulator = make_simulator(diagram, scenario)
-    if args.meshcat:
-        simulator.set_target_realtime_rate(1.0)
-    start_recording(meshcat, live=args.meshcat)
-    timing = simulate(simulator, scenario.simulation_duration, progress=not args.no_progress,
-                      label=args.task)
-    out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
-    station_context = station.GetMyContextFromRoot(simulator.get_context())
-    out.files += write_camera_pictures(station, station_context, out.out_dir)
-    garments = sum(g.count for g in scenario.garments)
-    metrics = {
-        "task": args.task,
-        "seed": scenario.random_seed,
-        **timing.as_metrics(),
-        "build_time_s": round(build_s, 4),
-        "mode": "scripted_reach",
-        "garments": garments,  # the scripted reach loads none of them
-        "attempts": 0,
-        "complete": 0,
-        "partial": 0,
-        "fell": 0,
-        "recoveries": 0,
-        "garments_left": garments,
-        "all_loaded": garments == 0,
-    }
+    metrics = {"task": args.task, "seed": scenario.random_seed,
+               **module.run_task(scenario, options, out)}
     out.write_metrics(metrics)
-    if args.meshcat and sys.stdin.isatty():
-        input(f"Meshcat still serves {meshcat.web_url()} (replay: Open Controls → Animation); "
-              "press Enter to exit. ")
     return metrics
 
 

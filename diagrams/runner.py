@@ -80,3 +80,10 @@ def simulate(
         bar.update(1)
     bar.close()
     return RunTiming(context.get_time() - t0, time.perf_counter() - start)
+
+
+def wait_for_meshcat_viewer(meshcat, live: bool) -> None:
+    """After a live (``--meshcat``) run on a terminal, keeps the server up until Enter."""
+    if live and sys.stdin.isatty():
+        input(f"Meshcat still serves {meshcat.web_url()} (replay: Open Controls → Animation); "
+              "press Enter to exit. ")

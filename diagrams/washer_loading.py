@@ -8,6 +8,8 @@ from Drake's inverse kinematics (:mod:`systems.planning.tool_ik`); no perception
 
 from __future__ import annotations
 
+import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +18,10 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from diagrams.camera_pictures import write_camera_pictures
+from diagrams.replay import make_meshcat, save_replay, start_recording
+from diagrams.runner import RunOutputs, make_simulator, simulate, wait_for_meshcat_viewer
+from diagrams.task_run import RunOptions
 from stations.scenario import Scenario
 from stations.station import make_station, station_plant
 from systems.planning.tool_ik import solve_tool_ik
@@ -80,3 +86,41 @@ def build_washer_loading(
     diagram = builder.Build()
     diagram.set_name("washer_loading")
     return diagram, station, reach
+
+
+def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
+    """``laundry run washer-loading``: the scripted reach, its replay and camera pictures."""
+    if options.episodes != 1:
+        raise ValueError(f"--episodes {options.episodes}: washer-loading runs one episode")
+    if options.garments is not None:
+        raise ValueError("--garments: the scripted reach takes the scenario's garments")
+    meshcat = make_meshcat()
+    if options.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+    build_start = time.perf_counter()
+    diagram, station, _ = build_washer_loading(scenario, meshcat)
+    build_s = time.perf_counter() - build_start
+    simulator = make_simulator(diagram, scenario)
+    if options.meshcat:
+        simulator.set_target_realtime_rate(1.0)
+    start_recording(meshcat, live=options.meshcat)
+    timing = simulate(simulator, scenario.simulation_duration, progress=options.progress,
+                      label=options.task)
+    out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
+    station_context = station.GetMyContextFromRoot(simulator.get_context())
+    out.files += write_camera_pictures(station, station_context, out.out_dir)
+    garments = sum(g.count for g in scenario.garments)
+    wait_for_meshcat_viewer(meshcat, options.meshcat)
+    return {
+        **timing.as_metrics(),
+        "build_time_s": round(build_s, 4),
+        "mode": "scripted_reach",
+        "garments": garments,  # the scripted reach loads none of them
+        "attempts": 0,
+        "complete": 0,
+        "partial": 0,
+        "fell": 0,
+        "recoveries": 0,
+        "garments_left": garments,
+        "all_loaded": garments == 0,
+    }

@@ -1,0 +1,37 @@
+"""The contract between ``laundry run`` and a task module.
+
+Each task diagram module (``diagrams/<task>.py``) defines
+
+    def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict
+
+which builds and simulates the task (``options.episodes`` times), writes its files into
+``out`` (``replay.html``, PNGs) and returns the metrics; the command line adds ``task`` and
+writes ``metrics.json``. A task raises ``ValueError`` with a one-line reason on bad input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """The ``laundry run`` options a task reads besides its scenario.
+
+    ``seed`` is the scenario's ``random_seed`` after ``--seed`` (episode k of a multi-episode
+    run uses ``seed + k``); ``garments`` the ``--garments`` count or None; ``meshcat`` True
+    shows the run live at real-time rate; ``progress`` shows progress bars on a terminal;
+    ``extra`` holds task-specific options (``--method``, ``--shape``, ...).
+    """
+
+    task: str
+    seed: int
+    episodes: int = 1
+    garments: int | None = None
+    meshcat: bool = False
+    progress: bool = True
+    hardware: bool = False
+    extra: tuple[tuple[str, str], ...] = ()
+
+    def option(self, name: str, default: str | None = None) -> str | None:
+        return dict(self.extra).get(name, default)
