@@ -23,6 +23,8 @@ from diagrams.task_run import RunOptions
 from stations.scenario import ScenarioError, load_scenario, scenario_file
 
 TASKS = ("washer-loading", "ironing", "bin-picking", "unfolding", "contour-tracing")
+# The scenario a task runs when no --scenario-name is given (else "default").
+DEFAULT_SCENARIOS = {"ironing": "wrinkled"}
 TASK_MODULES = {task: "diagrams." + task.replace("-", "_") for task in TASKS}
 # Task-specific options: name → (argparse kwargs); each task reads the ones it knows.
 TASK_OPTIONS: dict[str, dict] = {
@@ -48,7 +50,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--episodes", type=int, default=1)
     run.add_argument("--garments", type=int, default=None)
     run.add_argument("--scenario-file", type=Path, default=None)
-    run.add_argument("--scenario-name", default="default")
+    run.add_argument("--scenario-name", default=None,
+                     help="scenario in the file (default: the task's, see DEFAULT_SCENARIOS)")
     run.add_argument("--scenario-text", default="{}", help="YAML overrides of the scenario")
     run.add_argument("--out", type=Path, default=None, help="output folder (out/TASK/)")
     run.add_argument("--meshcat", action="store_true",
@@ -91,7 +94,7 @@ def run_task(args: argparse.Namespace) -> dict:
         raise UsageError(f"--episodes {args.episodes}: must be at least 1")
     scenario = load_scenario(
         filename=args.scenario_file or scenario_file(args.task),
-        scenario_name=args.scenario_name,
+        scenario_name=args.scenario_name or DEFAULT_SCENARIOS.get(args.task, "default"),
         scenario_text=args.scenario_text,
     )
     if args.seed is not None:

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Box, Meshcat, SceneGraph
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
@@ -130,9 +131,29 @@ def cloth_iron(plant: MultibodyPlant, scene_graph: SceneGraph) -> ClothIron | No
     )
 
 
+_SCENE_CACHE: dict[str, Scene] = {}
+SCENE_CACHE_SIZE = 4
+
+
 def generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Colliders,
                    X_WS: np.ndarray, grippers: tuple[ClothGripper, ...]) -> Scene:
-    """The initial cloth of the scenario's garments, settled where they start."""
+    """The initial cloth of the scenario's garments, settled where they start.
+
+    The scene is a pure function of the scenario (its directives give the plant, colliders
+    and grippers; its garments and seed the cloth), so the last ``SCENE_CACHE_SIZE`` scenes
+    are kept, keyed by the scenario's YAML: building the same scenario's station again (one
+    episode tried with several methods) does not settle the pile again.
+    """
+    key = yaml_dump_typed(scenario)
+    if key not in _SCENE_CACHE:
+        if len(_SCENE_CACHE) >= SCENE_CACHE_SIZE:
+            del _SCENE_CACHE[next(iter(_SCENE_CACHE))]
+        _SCENE_CACHE[key] = _generate_scene(scenario, plant, colliders, X_WS, grippers)
+    return _SCENE_CACHE[key]
+
+
+def _generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Colliders,
+                    X_WS: np.ndarray, grippers: tuple[ClothGripper, ...]) -> Scene:
     specs = garment_specs(scenario.garments)
     first = scenario.garments[0]
     seed = scenario.random_seed

@@ -1,6 +1,7 @@
 # Bin picking (pointcloud_grasp_poses_entropy.md): one cobot with a parallel gripper, a
-# laundry basket on a table in front of it, and a pmd Pico Flexx time-of-flight camera looking
-# down into the basket.
+# laundry basket on a low stand in front of it (rim at 0.70 m, so that the arm reaches the
+# basket floor from above everywhere), and a pmd Pico Flexx time-of-flight camera looking
+# down into the basket. The garments are chosen per episode by `laundry run bin-picking`.
 #
 # World frame: origin on the floor under the arm's base, +x toward the basket, +z up.
 default: &default
@@ -27,13 +28,13 @@ default: &default
     - add_weld: {parent: pedestal::top_center, child: arm::base_link}
     - add_model: {name: gripper, file: package://laundry_station/grippers/parallel_gripper.sdf}
     - add_weld: {parent: arm::flange, child: gripper::mount}
-    - add_model: {name: table, file: package://laundry_station/scene/table.sdf}
+    - add_model: {name: stand, file: package://laundry_station/scene/bin_stand.sdf}
     - add_weld:
         parent: world
-        child: table::__model__
-        X_PC: {translation: [0.70, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+        child: stand::__model__
+        X_PC: {translation: [0.48, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
     - add_model: {name: basket, file: package://laundry_station/scene/laundry_basket.sdf}
-    - add_weld: {parent: table::top_center, child: basket::__model__}
+    - add_weld: {parent: stand::top_center, child: basket::__model__}
     # An arm never collides with itself or the tool it carries.
     - add_collision_filter_group:
         name: arm_and_gripper
@@ -57,7 +58,7 @@ default: &default
       renderer_name: vtk
       X_PB:
         base_frame: world
-        translation: [0.70, 0.0, 1.55]
+        translation: [0.48, 0.0, 1.20]
         rotation: !Rpy {deg: [180, 0, 90]}
   depth_noise:
     bin_camera: {sensor: pico_flexx}

@@ -5,7 +5,7 @@
 #
 # World frame: origin on the floor between the two pedestals, +x toward the cloth, +z up.
 default: &default
-  simulation_duration: 4.0
+  simulation_duration: 120.0  # upper bound: a run ends when the trace closes or stops
   plant_config:
     time_step: 0.002
     contact_model: point

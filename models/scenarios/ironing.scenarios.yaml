@@ -67,3 +67,12 @@ ideal_depth:
   <<: *default
   depth_noise:
     overhead_camera: {sensor: kinect_v2, enabled: false}
+
+# `laundry run ironing --scenario-name wrinkled`: Osawa's cotton triangle (it fits the
+# board's 0.38 m width; the T-shirt and towels drape over its edges) with two wrinkles, long
+# enough for the perceive → plan → iron loop of diagrams/ironing.py.
+wrinkled:
+  <<: *default
+  simulation_duration: 150.0
+  garments:
+    - {kind: osawa_triangle, placement: board, wrinkles: 2}

@@ -496,6 +496,16 @@ def laundry_basket() -> Model:
                          "(the opening).")
 
 
+def bin_stand() -> Model:
+    top_z, lx, ly = 0.40, 0.60, 0.45
+    return Model("bin_stand", [Link("bin_stand", mass=12.0, parts=[
+        Part("block", Box(lx, ly, top_z), X((0, 0, top_z / 2)), MID_GREY, friction=PLASTIC),
+    ])], frames=[Frame("top_center", "bin_stand", X((0, 0, top_z)))],
+        comment=f"Low stand for the bin-picking basket, {lx} x {ly} x {top_z} m (12 kg), so "
+                "that the arm reaches its floor from above; model/link frame at the bottom "
+                "centre, frame `top_center` on top.")
+
+
 def pedestal() -> Model:
     h = 0.60
     return Model("pedestal", [Link("pedestal", mass=40.0, parts=[
@@ -674,6 +684,7 @@ MODELS = {
     "scene/ironing_board.sdf": ironing_board,
     "scene/laundry_basket.sdf": laundry_basket,
     "scene/pedestal.sdf": pedestal,
+    "scene/bin_stand.sdf": bin_stand,
     "washer/washer.sdf": washer,
 }
 

@@ -165,6 +165,11 @@ def close_gripper(model: ClothModel, state: ClothState, X_WG: np.ndarray,
     half_t = 0.5 * model.thickness[idx]
     p_G[:, 1] = np.clip(p_G[:, 1], -half_t, half_t)
     ti, ta, tl = tethers(model, state.rest_length, idx)
+    # A tether only stops further stretch: a cloth that settled a little stretched (XPBD's
+    # compliance under gravity and friction) is not yanked back at the moment of the pinch.
+    p_W = p_G @ X_WG[:3, :3].T + X_WG[:3, 3]
+    a = np.searchsorted(idx, ta) if len(ta) else ta
+    tl = np.maximum(tl, np.linalg.norm(positions[ti] - p_W[a], axis=1)) if len(ti) else tl
     return Pinch(frame, idx, p_G, pinch_capacity_N(model, idx, gripper, grip_force_N),
                  tether_i=ti, tether_a=ta, tether_length=tl)
 

@@ -191,13 +191,18 @@ def dihedral_and_gradient(x, a, b, c, d):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _solve_bending(x, w, quads, rest, alpha, overlap, lam, inv_h2, react, dx):
+def _solve_bending(x, w, quads, rest, alpha, overlap, lam, inv_h2, dx):
     """One Jacobi pass over the bending constraints: every correction is computed from the
     same positions and the sum is applied at the end. Cloth bending is soft (α̃ ≫ Σ w |∇C|²),
     where Jacobi and Gauss–Seidel agree, and independent corrections let the CPU overlap
     them (≈ 1.4× faster). ``overlap`` (the most constraints any of the quad's particles is
     in) multiplies the denominator's Σ w |∇C|² term, so stiff bending under-relaxes rather
-    than overshoots; in the soft limit it changes nothing."""
+    than overshoots; in the soft limit it changes nothing.
+
+    Bending adds nothing to the load on pinched particles (``react``): its four gradients sum
+    to zero, so a pinch carries only a moment from it, which the pads hold; and a fold
+    squeezed flat between the pads has nearly collinear wings, whose huge gradients would
+    count as a spurious in-plane load."""
     dx[:] = 0.0
     for c in range(quads.shape[0]):
         a, b, cc, d = quads[c, 0], quads[c, 1], quads[c, 2], quads[c, 3]
@@ -241,24 +246,6 @@ def _solve_bending(x, w, quads, rest, alpha, overlap, lam, inv_h2, react, dx):
         dx[d, 0] += fd * gdx
         dx[d, 1] += fd * gdy
         dx[d, 2] += fd * gdz
-        if wa == 0.0 or wb == 0.0 or wc == 0.0 or wd == 0.0:
-            f = dl * inv_h2
-            if wa == 0.0:
-                react[a, 0] += f * gax
-                react[a, 1] += f * gay
-                react[a, 2] += f * gaz
-            if wb == 0.0:
-                react[b, 0] += f * gbx
-                react[b, 1] += f * gby
-                react[b, 2] += f * gbz
-            if wc == 0.0:
-                react[cc, 0] += f * gcx
-                react[cc, 1] += f * gcy
-                react[cc, 2] += f * gcz
-            if wd == 0.0:
-                react[d, 0] += f * gdx
-                react[d, 1] += f * gdy
-                react[d, 2] += f * gdz
     for i in range(x.shape[0]):
         x[i, 0] += dx[i, 0]
         x[i, 1] += dx[i, 1]
@@ -310,7 +297,9 @@ def _solve_self(x, x_prev, w, tri, pp, pt, side, dist, mu_s, mu_k):
     ∇_k C = −β_k n for the vertices (β = u, v, w), so Δλ = −C / (w_p + Σ β_k² w_k).
     Friction as for rigid contacts, on the displacement of p relative to q. A particle more
     than 3 D on the wrong side did not pass through the face within a substep (that moves it
-    at most D + |v| h past) but went round its edge, and is left alone."""
+    at most D + |v| h past) but went round its edge, and is left alone. Pairs with a pinched
+    particle (w = 0) are skipped: between the pads the layers are squeezed closer than D,
+    and pushing their free neighbours apart would fight the pinch."""
     for k in range(pp.shape[0]):
         p, t = pp[k], pt[k]
         a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
@@ -337,9 +326,9 @@ def _solve_self(x, x_prev, w, tri, pp, pt, side, dist, mu_s, mu_k):
         if C >= 0.0 or -3.0 * dist > C:  # deeper: p went round the triangle's edge
             continue
         wp, wa, wb, wc = w[p], w[a], w[b], w[c]
+        if wp == 0.0 or wa == 0.0 or wb == 0.0 or wc == 0.0:
+            continue  # a pinched particle: the pads, not D, set the layers' spacing there
         den = wp + u * u * wa + v * v * wb + ww * ww * wc
-        if den == 0.0:
-            continue
         lam = -C / den
         x[p, 0] += wp * lam * nx
         x[p, 1] += wp * lam * ny
@@ -461,7 +450,7 @@ def run_substeps(x, v, w, gravity, dt, n_sub, n_iter, bend_every, damping, v_max
             _solve_distance(x, w, ei, ej, e_rest, e_alpha, lam_e, inv_h2, react)
             if bend_now:
                 _solve_bending(x, w, quads, b_rest, b_alpha, b_overlap, lam_b, inv_h2 / span,
-                               react, dx)
+                               dx)
         _solve_tethers(x, w, tether_i, tether_a, tether_len, inv_h2, react)
         _solve_self(x, x_prev, w, tri, self_p, self_t, self_side, self_dist, mu_s, mu_k)
         _solve_contacts(x, x_prev, w, cand_p, cand_s, kinds, params, planes, n_planes,

@@ -15,7 +15,7 @@ thin D is (edges sliding through edges are not caught).
 Candidates come from a spatial hash: particles are hashed into cubic cells; each triangle
 visits the cells its bounding box (grown by the reach r) overlaps and keeps the particles
 closer than r. The candidate list is a Verlet list (Verlet 1967): built with r = 1.25 D + s
-(skin s = max(D, 8 mm, 2.5 |Δv|max Δt), at most `MAX_SKIN_M`, to cover a step of the
+(skin s = max(D, 12 mm, 2.5 |Δv|max Δt), at most `MAX_SKIN_M`, to cover a step of the
 fastest relative motion) and reused across steps until some particle may have moved s/2
 since, relative to the mean motion (its displacement so far plus |v| Δt, both less their
 means). Each step only the candidates that can touch within that step are handed to the
@@ -200,6 +200,7 @@ def find_pairs(x: np.ndarray, tri: np.ndarray, rest: np.ndarray, garment: np.nda
         cap = int(pt[0] // len(x)) + 8
 
 
+MIN_SKIN_M = 0.012
 MAX_SKIN_M = 0.02
 """Cap of the skin: layers closing on each other faster than about 2 cm per step (2 m/s at
 Δt = 10 ms) can pass through; the cap keeps a free-falling pile from listing every pair."""
@@ -232,7 +233,7 @@ def update_pairs(pairs: PairList | None, x: np.ndarray, v: np.ndarray, tri: np.n
         moved = float(np.sqrt((d**2).sum(axis=1)).max())
         if moved + ahead < 0.5 * pairs.skin:
             return pairs
-    skin = max(dist, 0.008, min(2.5 * ahead, MAX_SKIN_M))
+    skin = max(dist, MIN_SKIN_M, min(2.5 * ahead, MAX_SKIN_M))
     reach = 1.25 * dist + skin
     pp, pt = find_pairs(x, tri, rest, garment, 1.5 * spacing, reach, 2.5 * reach)
     return PairList(pp, pt, x.copy(), dist, skin)

@@ -1,9 +1,20 @@
 """Contour tracing of flat, limp cloth with a finger camera (Osawa, Kanou & Yamada 2014).
 
 Pure functions: ``local_image`` (§3.3), ``tracing_law`` (§3.2, chain joining), ``corners``
-(eq. 4, §4.1), ``form`` (§3.4, eqs. 5–9 and 11); the Drake wrapper: ``contour_tracer``.
+(eq. 4, §4.1), ``form`` (§3.4, eqs. 5–9 and 11), ``tracing_cycle`` (one cycle with corners and
+regrasps), ``acquisition`` (closed trace → developed and converged shapes, figures),
+``finger_view`` (the back-lit finger image of a flat piece), ``kinematic_trace`` (an exact
+hand, for benchmarks), ``pose_ik`` (full-pose IK). Drake systems: ``contour_tracer``
+(image-only tracer) and ``dual_arm`` (the two-arm task state machine).
 """
 
+from systems.contour.acquisition import (
+    AcquisitionParams,
+    ShapeAcquisition,
+    ShapeReport,
+    acquire_shape,
+    shape_report,
+)
 from systems.contour.corners import CornerParams, Corners, curvature, detect_corners
 from systems.contour.form import (
     DevelopedShape,
@@ -24,6 +35,7 @@ from systems.contour.local_image import (
     extract_local_contour,
     freeman_chain,
 )
+from systems.contour.tracing_cycle import CycleDecision, CycleParams, plan_cycle
 from systems.contour.tracing_law import (
     TracingCommand,
     TracingParams,
@@ -35,8 +47,11 @@ from systems.contour.tracing_law import (
 )
 
 __all__ = [
+    "AcquisitionParams",
     "CornerParams",
     "Corners",
+    "CycleDecision",
+    "CycleParams",
     "DevelopedShape",
     "Discrepancy",
     "DiscrepancyParams",
@@ -45,8 +60,11 @@ __all__ = [
     "FormParams",
     "LocalContour",
     "LocalImageParams",
+    "ShapeAcquisition",
+    "ShapeReport",
     "TracingCommand",
     "TracingParams",
+    "acquire_shape",
     "chain_to_pixels",
     "chain_to_points_m",
     "correct_form",
@@ -58,7 +76,9 @@ __all__ = [
     "extract_local_contour",
     "freeman_chain",
     "join_chain_codes",
+    "plan_cycle",
     "segment_headings",
     "shape_discrepancy",
+    "shape_report",
     "tracing_command",
 ]

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.math import RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
@@ -38,9 +39,15 @@ def solve_tool_ik(
     position_tolerance_m: float = 1e-3,
     angle_tolerance_rad: float = np.radians(2.0),
     restarts: int = 12,
+    closing_axis_W: np.ndarray | None = None,
 ) -> ToolIkResult:
     """Joint positions of ``arm`` that put ``tool_frame``'s origin at ``p_WT`` with its +z
     axis within ``angle_tolerance_rad`` of ``approach_W``.
+
+    With ``closing_axis_W`` the whole orientation is set: the tool's +x (a parallel gripper's
+    closing axis) along ``closing_axis_W`` made orthogonal to ``approach_W``, up to its sign
+    (the gripper is symmetric under a half turn about +z, so the sign nearer the seed's +x is
+    used), within the same angle tolerance.
 
     Only ``arm``'s joints move; every other position stays as in ``context``. The seed is
     ``arm``'s positions in ``context`` (the plant's own context); ``restarts`` further seeds drawn
@@ -63,10 +70,16 @@ def solve_tool_ik(
         prog.AddBoundingBoxConstraint(q0[i], q0[i], q_all[i])
     tol = np.full(3, position_tolerance_m)
     ik.AddPositionConstraint(tool_frame, np.zeros(3), plant.world_frame(), p_WT - tol, p_WT + tol)
-    ik.AddAngleBetweenVectorsConstraint(
-        tool_frame, np.array([0.0, 0.0, 1.0]), plant.world_frame(), approach_W, 0.0,
-        angle_tolerance_rad,
-    )
+    if closing_axis_W is None:
+        ik.AddAngleBetweenVectorsConstraint(
+            tool_frame, np.array([0.0, 0.0, 1.0]), plant.world_frame(), approach_W, 0.0,
+            angle_tolerance_rad,
+        )
+    else:
+        R_WT = _tool_rotation(approach_W, np.asarray(closing_axis_W, dtype=float).reshape(3),
+                              tool_frame.CalcRotationMatrixInWorld(context).col(0))
+        ik.AddOrientationConstraint(tool_frame, RotationMatrix(), plant.world_frame(), R_WT,
+                                    angle_tolerance_rad)
     idx = np.flatnonzero(arm_positions)
     prog.AddQuadraticErrorCost(np.eye(len(idx)), q0[idx], q_all[idx])
     rng = np.random.default_rng(0)
@@ -87,3 +100,16 @@ def solve_tool_ik(
     if best is None:
         return ToolIkResult(None, False, f"IK failed from {restarts + 1} seeds ({reason})")
     return ToolIkResult(plant.GetPositionsFromArray(arm, best), True)
+
+
+def _tool_rotation(approach_W: np.ndarray, closing_W: np.ndarray, seed_x_W: np.ndarray
+                   ) -> RotationMatrix:
+    """R_WT with z = approach, x = closing ⟂ z (sign nearest ``seed_x_W``), y = z × x."""
+    z = approach_W / np.linalg.norm(approach_W)
+    x = closing_W - (closing_W @ z) * z
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("solve_tool_ik: closing_axis_W is parallel to approach_W")
+    x = x / np.linalg.norm(x)
+    if x @ seed_x_W < 0:
+        x = -x
+    return RotationMatrix(np.column_stack([x, np.cross(z, x), z]))

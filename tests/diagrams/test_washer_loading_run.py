@@ -58,4 +58,5 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
                  str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "nope" in err
-    assert main(["run", "ironing", "--out", str(tmp_path)]) == 2
+    assert main(["run", "unfolding", "--out", str(tmp_path)]) == 2
+    assert "not built" in capsys.readouterr().err

@@ -1,0 +1,322 @@
+"""The bin-picking task diagram: select a grasp in the basket, pick it, lift it, hold it.
+
+``station (bin_camera) → GraspSelector(method) → PickSequencer → station (arm, gripper)``.
+Each episode drops 1–5 garments (drawn from ``GARMENT_POOL`` with the episode's seed, or
+``--garments G``) into the basket with the cloth generator; the Pico Flexx-like camera
+(224 × 171) above the basket renders them; the selector ranks grasps; the sequencer moves the
+gripper over the best reachable one, descends vertically from 10 cm above it, closes, lifts
+30 cm and holds for 2 s.
+
+**Success** (scored from the simulation's ground truth, never seen by the algorithms): at the
+end of the hold the gripper still pinches a garment, and the pinched cloth has risen at least
+``LIFTED_FRACTION`` of the 30 cm lift from where it lay (it did not slip during the lift or
+the hold). A garment longer than the lift still touches the pile below the gripper; how far
+its lowest point rose is recorded as ``clear_m``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+from tqdm import tqdm
+
+from diagrams.camera_pictures import depth_to_colormap, label_to_colors
+from diagrams.replay import make_meshcat, save_replay, start_recording
+from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
+from diagrams.task_run import RunOptions
+from stations.cameras import camera_info
+from stations.planning_model import make_planning_model
+from stations.scenario import GarmentConfig, Scenario
+from stations.station import make_station
+from systems.grasp import GraspSelector
+from systems.grasp.types import METHODS, GraspResult
+from systems.planning.pick_plan import PickParams
+from systems.planning.pick_sequencer import PickSequencer, PickStatus
+
+CAMERA = "bin_camera"
+GARMENT_POOL = ("towel", "hand_towel", "t_shirt", "polo", "skirt")
+MAX_GARMENTS = 5
+LIFTED_FRACTION = 0.8
+GRIP_FORCE_LIMIT_N = 40.0
+PERCEIVE_AT_S = 0.3
+FINGER_CLEARANCE_M = 0.005  # the TCP's fingertips stay this far above the basket floor
+
+
+@dataclass(frozen=True)
+class PickOutcome:
+    """The scored result of one pick episode."""
+
+    method: str
+    seed: int
+    garments: tuple[str, ...]
+    attempted: bool
+    success: bool
+    garments_held: int
+    lift_m: float  # median rise of the pinched particles since the start (m)
+    clear_m: float  # rise of the lowest particle of the held garments (m)
+    selection_time_s: float
+    num_candidates: int
+    reason: str
+    sim_time_s: float
+    wall_time_s: float
+
+    def as_metrics(self) -> dict:
+        return {
+            "method": self.method, "seed": self.seed, "garments": list(self.garments),
+            "attempted": self.attempted, "success": self.success,
+            "garments_held": self.garments_held, "lift_m": round(self.lift_m, 4),
+            "clear_m": round(self.clear_m, 4),
+            "selection_time_s": round(self.selection_time_s, 4),
+            "num_candidates": self.num_candidates, "reason": self.reason,
+            "sim_time_s": round(self.sim_time_s, 4), "wall_time_s": round(self.wall_time_s, 3),
+        }
+
+
+def episode_garments(seed: int, count: int | None = None) -> list[GarmentConfig]:
+    """The garments of an episode: ``count`` (default 1–5, drawn) kinds from the pool."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, MAX_GARMENTS + 1)) if count is None else count
+    if not 1 <= n <= MAX_GARMENTS:
+        raise ValueError(f"--garments {n}: the basket takes 1 to {MAX_GARMENTS} garments")
+    return [GarmentConfig(kind=str(k), placement="basket")
+            for k in rng.choice(GARMENT_POOL, size=n, replace=True)]
+
+
+def basket_pick_params(scenario: Scenario) -> PickParams:
+    """The pick motion clear of the basket: move over at 10 cm above its rim, never put the
+    fingertips lower than the basket floor plus a clearance."""
+    model = make_planning_model(scenario)
+    plant = model.plant()
+    context = plant.CreateDefaultContext()
+    basket = plant.GetModelInstanceByName("basket")
+    rim = plant.GetFrameByName("rim_inner_max", basket).CalcPoseInWorld(context).translation()
+    floor = plant.GetFrameByName("inner_floor_center", basket).CalcPoseInWorld(context)
+    params = PickParams()
+    return replace(params, clearance_z_m=float(rim[2]) + 0.10,
+                   min_tcp_z_m=float(floor.translation()[2]) + FINGER_CLEARANCE_M
+                   + params.tcp_above_fingertips_m)
+
+
+def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None = None
+                      ) -> tuple[Diagram, Diagram, GraspSelector, PickSequencer]:
+    """The task diagram (station, selector, sequencer), and those three systems."""
+    if method not in METHODS:
+        raise ValueError(f"--method {method!r}: must be one of {', '.join(METHODS)}")
+    if CAMERA not in scenario.cameras:
+        raise ValueError(f"bin-picking needs a camera named '{CAMERA}' in the scenario")
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
+    selector = builder.AddNamedSystem("grasp_selector", GraspSelector(
+        camera_info(scenario.cameras[CAMERA]), method))
+    for port in ("rgb_image", "depth_image"):
+        builder.Connect(station.GetOutputPort(f"{CAMERA}.{port}"), selector.GetInputPort(port))
+    builder.Connect(station.GetOutputPort(f"{CAMERA}.body_pose_in_world"),
+                    selector.GetInputPort("X_WC"))
+    planning = make_planning_model(scenario)
+    plant = planning.plant()
+    q_home = plant.GetPositions(plant.CreateDefaultContext(), plant.GetModelInstanceByName("arm"))
+    sequencer = builder.AddNamedSystem("pick_sequencer", PickSequencer(
+        plant, "arm", "grasp_center", "gripper", q_home, basket_pick_params(scenario),
+        perceive_at_s=PERCEIVE_AT_S))
+    sequencer.planning_model = planning  # keeps the plant's owner alive with the system
+    builder.Connect(selector.GetOutputPort("grasp_candidates"),
+                    sequencer.GetInputPort("grasp_candidates"))
+    builder.Connect(station.GetOutputPort("arm.state_estimated"),
+                    sequencer.GetInputPort("arm_state"))
+    builder.Connect(sequencer.GetOutputPort("arm_position"), station.GetInputPort("arm.position"))
+    builder.Connect(sequencer.GetOutputPort("gripper_position"),
+                    station.GetInputPort("gripper.position"))
+    force = builder.AddNamedSystem("grip_force", ConstantVectorSource([GRIP_FORCE_LIMIT_N]))
+    builder.Connect(force.get_output_port(), station.GetInputPort("gripper.force_limit"))
+    diagram = builder.Build()
+    diagram.set_name("bin_picking")
+    return diagram, station, selector, sequencer
+
+
+def episode_duration_s(params: PickParams) -> float:
+    """A generous bound on the episode's simulated time; the run stops when the pick is done."""
+    return PERCEIVE_AT_S + 12.0 + params.hold_s
+
+
+def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = None,
+                out_dir: Path | None = None) -> PickOutcome:
+    """Builds and simulates one pick, scores it, and (with ``out_dir``) writes its pictures."""
+    wall_start = time.perf_counter()
+    diagram, station, selector, sequencer = build_bin_picking(scenario, method, meshcat)
+    simulator = make_simulator(diagram, scenario)
+    context = simulator.get_mutable_context()
+    station_context = station.GetMyContextFromRoot(context)
+    seq_context = sequencer.GetMyContextFromRoot(context)
+    simulator.Initialize()
+    positions0 = station.GetOutputPort("cloth.positions").Eval(station_context).reshape(-1, 3)
+    status: PickStatus = sequencer.GetOutputPort("status").Eval(seq_context)
+    limit = episode_duration_s(sequencer.params)
+    simulator.AdvanceTo(PERCEIVE_AT_S + 0.06)  # the selection has been made
+    status = sequencer.GetOutputPort("status").Eval(seq_context)
+    if out_dir is not None:
+        write_selection_pictures(station, station_context, selector,
+                                 selector.GetMyContextFromRoot(context), status, out_dir)
+    while status.mode != "done" and context.get_time() < limit:
+        simulator.AdvanceTo(context.get_time() + 0.25)
+        status = sequencer.GetOutputPort("status").Eval(seq_context)
+    truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
+    held_particles = truth.attached.get("gripper", np.zeros(0, dtype=int))
+    held = np.unique(truth.garment_id[held_particles]) if len(held_particles) else []
+    lift = clear = 0.0
+    if len(held):
+        lift = float(np.median(truth.positions[held_particles, 2]
+                               - positions0[held_particles, 2]))
+        mask = np.isin(truth.garment_id, held)
+        clear = float(truth.positions[mask, 2].min() - positions0[mask, 2].min())
+    lift_needed = LIFTED_FRACTION * sequencer.params.lift_height_m
+    success = bool(status.attempted and len(held) > 0 and lift >= lift_needed)
+    return PickOutcome(
+        method=method, seed=scenario.random_seed,
+        garments=tuple(g.kind for g in scenario.garments for _ in range(g.count)),
+        attempted=status.attempted, success=success, garments_held=len(held),
+        lift_m=lift, clear_m=clear,
+        selection_time_s=status.selection_time_s, num_candidates=status.num_candidates,
+        reason=status.reason, sim_time_s=context.get_time(),
+        wall_time_s=time.perf_counter() - wall_start,
+    )
+
+
+def write_selection_pictures(station: Diagram, station_context, selector: GraspSelector,
+                             selector_context, status: PickStatus, out_dir: Path) -> list[Path]:
+    """PNGs of what the selector saw and chose: colour with the ranked grasps (the chosen
+    one thick), depth, labels, and the method's score map, mask and convexity map."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rgb = station.GetOutputPort(f"{CAMERA}.rgb_image").Eval(station_context).data[..., :3]
+    depth = station.GetOutputPort(f"{CAMERA}.depth_image").Eval(station_context).data
+    labels = station.GetOutputPort(f"{CAMERA}.label_image").Eval(station_context).data
+    result: GraspResult = selector.GetOutputPort("grasp_candidates").Eval(selector_context)
+    scale = 3
+    pictures = {
+        "grasps": draw_grasps(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), result, status, scale),
+        "depth": depth_to_colormap(depth), "labels": label_to_colors(labels),
+    }
+    score = selector.GetOutputPort("entropy_map").Eval(selector_context).data[..., 0]
+    pictures["score_map"] = _scalar_picture(score)
+    for name in ("mask", "convexity_map"):
+        pictures[name] = selector.GetOutputPort(name).Eval(selector_context).data[..., 0]
+    written = []
+    for name, picture in pictures.items():
+        if name != "grasps":
+            picture = cv2.resize(picture, None, fx=scale, fy=scale,
+                                 interpolation=cv2.INTER_NEAREST)
+        path = out_dir / f"{selector.method}_{name}.png"
+        cv2.imwrite(str(path), picture)
+        written.append(path)
+    return written
+
+
+def _scalar_picture(values: np.ndarray) -> np.ndarray:
+    valid = np.isfinite(values)
+    picture = np.zeros((*values.shape, 3), np.uint8)
+    if valid.any():
+        lo, hi = np.min(values[valid]), np.max(values[valid])
+        gray = np.clip((np.nan_to_num(values, nan=lo) - lo) / max(hi - lo, 1e-9), 0, 1)
+        picture = cv2.applyColorMap((255 * gray).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
+        picture[~valid] = 0
+    return picture
+
+
+def draw_grasps(bgr: np.ndarray, result: GraspResult, status: PickStatus, scale: int
+                ) -> np.ndarray:
+    """The ranked candidates on the colour image: a ring and rank number per grasp, a
+    filled green dot on the one picked."""
+    picture = cv2.resize(bgr, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
+    for rank, c in enumerate(result.candidates):
+        if c.pixel_rc is None:
+            continue
+        r, col = (int(v * scale + scale // 2) for v in c.pixel_rc)
+        chosen = rank == status.candidate_rank
+        color = (0, 255, 0) if chosen else (0, 200, 255)
+        cv2.circle(picture, (col, r), 7 if chosen else 4, color, -1 if chosen else 2)
+        cv2.putText(picture, str(rank), (col + 6, r - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                    color, 1, cv2.LINE_AA)
+        if chosen:
+            cv2.putText(picture, f"{result.method}: grasp {rank}", (8, 20),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.6, color, 2, cv2.LINE_AA)
+    if result.is_empty:
+        cv2.putText(picture, f"{result.method}: {result.status}", (8, 20),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 255), 2, cv2.LINE_AA)
+    return picture
+
+
+def parse_methods(text: str | None) -> list[str]:
+    methods = [m.strip() for m in (text or ",".join(METHODS)).split(",") if m.strip()]
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise ValueError(f"--method {text!r}: methods are {', '.join(METHODS)}")
+    return methods
+
+
+def summarize(records: list[dict], methods: list[str]) -> dict:
+    """``{NAME: {attempts, successes, success_rate, mean_selection_time_s, ...}}`` over
+    episode records (`PickOutcome.as_metrics`)."""
+    summary = {}
+    for m in methods:
+        mine = [r for r in records if r["method"] == m]
+        successes = sum(r["success"] for r in mine)
+        times = [r["selection_time_s"] for r in mine if np.isfinite(r["selection_time_s"])]
+        summary[m] = {
+            "attempts": len(mine),
+            "successes": successes,
+            "success_rate": round(successes / len(mine), 4) if mine else 0.0,
+            "mean_selection_time_s": round(float(np.mean(times)), 4) if times else None,
+            "no_grasp_found": sum(not r["attempted"] for r in mine),
+            "multiple_garments_held": sum(r["garments_held"] > 1 for r in mine),
+            "bins": len({r["seed"] for r in mine}),
+        }
+    return summary
+
+
+def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
+    """``laundry run bin-picking [--method M[,M...]] [--episodes K] [--garments G]``."""
+    methods = parse_methods(options.option("method"))
+    meshcat = make_meshcat(camera_W=(0.0, -1.2, 2.2), target_W=(0.7, 0.0, 0.9))
+    if options.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+    outcomes: list[PickOutcome] = []
+    total = options.episodes * len(methods)
+    show = options.progress and sys.stderr.isatty()
+    bar = tqdm(total=total, desc="bin-picking", unit="pick", disable=not show)
+    first = True
+    for k in range(options.episodes):
+        seed = options.seed + k
+        episode = replace(scenario, random_seed=seed,
+                          garments=episode_garments(seed, options.garments))
+        for method in methods:
+            record = first  # the first pick of each method... only the very first: one replay
+            if record:
+                start_recording(meshcat, live=options.meshcat)
+            outcome = run_episode(episode, method, meshcat=meshcat if record else None,
+                                  out_dir=out.out_dir if k == 0 else None)
+            if record:
+                out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
+                first = False
+            outcomes.append(outcome)
+            bar.update(1)
+            bar.set_postfix({m: f"{s['successes']}/{s['attempts']}" for m, s in summarize(
+                [o.as_metrics() for o in outcomes], methods).items()})
+    bar.close()
+    sim_time = sum(o.sim_time_s for o in outcomes)
+    wall_time = sum(o.wall_time_s for o in outcomes)
+    wait_for_meshcat_viewer(meshcat, options.meshcat)
+    return {
+        "sim_time_s": round(sim_time, 4),
+        "wall_time_s": round(wall_time, 3),
+        "real_time_factor": round(sim_time / wall_time, 4) if wall_time > 0 else None,
+        "episodes_run": options.episodes,
+        "methods": summarize([o.as_metrics() for o in outcomes], methods),
+        "episodes": [o.as_metrics() for o in outcomes],
+    }
