@@ -67,6 +67,8 @@ def _parser() -> argparse.ArgumentParser:
     perceive.add_argument("--out", type=Path, default=None, help="output folder "
                           "(out/perceive/METHOD/)")
     perceive.add_argument("--intrinsics", default=None, help="fx,fy,cx,cy for a depth PNG")
+    perceive.add_argument("--method", dest="grasp_method", default=None,
+                          help="grasp: entropy (default), mgac or wrinkledness")
     perceive.add_argument("--camera-pose", default=None,
                           help="x,y,z,roll,pitch,yaw (m, deg) of the camera in a z-up world; "
                                "default 1.2 m above the origin looking down")
@@ -120,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             metrics = perceive(args.method, args.input,
                                args.out or Path("out") / "perceive" / args.method,
                                camera_pose_text=args.camera_pose,
-                               intrinsics_text=args.intrinsics)
+                               intrinsics_text=args.intrinsics,
+                               grasp_method=args.grasp_method)
         else:
             metrics = run_task(args)
     except (UsageError, ScenarioError, FileNotFoundError, ValueError) as e:

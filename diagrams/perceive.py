@@ -27,6 +27,9 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from systems.camera import CameraIntrinsics
 from systems.grasp.cloud import depth_to_points, read_organized_pcd
 from systems.grasp.entropy_method import select_grasps_entropy
+from systems.grasp.mgac import select_grasps_mgac
+from systems.grasp.types import METHODS as GRASP_METHODS
+from systems.grasp.wrinkledness import select_grasps_wrinkledness
 from systems.ironing.planner import plan_ironing
 
 METHODS = ("wild", "grasp")
@@ -42,6 +45,7 @@ class Capture:
     colors: np.ndarray | None
     X_WC: RigidTransform
     organized: bool
+    intrinsics: CameraIntrinsics | None = None  # given (depth PNG) or fitted (organized)
 
     def points_W(self) -> np.ndarray:
         X = self.X_WC.GetAsMatrix4()
@@ -71,7 +75,9 @@ def load_capture(path: Path, X_WC: RigidTransform, intrinsics: list[float] | Non
     suffix = path.suffix.lower()
     if suffix == ".pcd":
         grid, rgb = read_organized_pcd(path)
-        return Capture(grid, rgb, X_WC, organized=grid.shape[0] > 1)
+        organized = grid.shape[0] > 1
+        return Capture(grid, rgb, X_WC, organized,
+                       fit_intrinsics(grid, path) if organized else None)
     if suffix == ".ply":
         cloud = o3d.io.read_point_cloud(str(path), remove_nan_points=False)
         points = np.asarray(cloud.points, dtype=np.float64)
@@ -89,8 +95,30 @@ def load_capture(path: Path, X_WC: RigidTransform, intrinsics: list[float] | Non
         k = CameraIntrinsics(w, h, *intrinsics)
         depth = depth_mm.astype(np.float64) / 1000.0
         depth[depth_mm == 0] = np.nan
-        return Capture(depth_to_points(depth, k), None, X_WC, organized=True)
+        return Capture(depth_to_points(depth, k), None, X_WC, organized=True, intrinsics=k)
     raise ValueError(f"{path}: unsupported input '{suffix}' (PCD, PLY or a 16-bit depth PNG)")
+
+
+def fit_intrinsics(grid: np.ndarray, path: Path) -> CameraIntrinsics:
+    """The pinhole intrinsics of an organized cloud: least squares of u = fx x/z + cx and
+    v = fy y/z + cy over its valid points (the cloud's pixel grid is the camera's)."""
+    h, w, _ = grid.shape
+    v, u = np.mgrid[0:h, 0:w]
+    z = grid[..., 2]
+    ok = np.isfinite(grid).all(axis=2) & (z > 0)
+    if ok.sum() < 10:
+        raise ValueError(f"{path}: too few valid points to recover the camera intrinsics")
+    fits = []
+    zs = np.where(ok, z, 1.0)
+    for coord, pix in ((grid[..., 0] / zs, u), (grid[..., 1] / zs, v)):
+        A = np.column_stack([coord[ok], np.ones(ok.sum())])
+        (f, c), *_ = np.linalg.lstsq(A, pix[ok].astype(float), rcond=None)
+        fits.append((f, c))
+    (fx, cx), (fy, cy) = fits
+    if not (fx > 0 and fy > 0):
+        raise ValueError(f"{path}: the organized cloud is not a pinhole camera's grid "
+                         f"(fitted fx={fx:.1f}, fy={fy:.1f})")
+    return CameraIntrinsics(w, h, float(fx), float(fy), float(cx), float(cy))
 
 
 def _colormap(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -127,14 +155,32 @@ def perceive_wild(capture: Capture, out: Path) -> dict:
     return result
 
 
-def perceive_grasp(capture: Capture, out: Path) -> dict:
-    """The point-cloud (entropy) grasp selector on the capture, in the world frame."""
-    result = select_grasps_entropy(capture.points_C, X_WC=capture.X_WC)
-    record = {"method": "grasp", **result.as_dict()}
+def perceive_grasp(capture: Capture, out: Path, method: str = "entropy") -> dict:
+    """A grasp selector on the capture, in the world frame: ``entropy`` on the cloud,
+    ``wrinkledness`` on its depth image, ``mgac`` on its colour and depth images."""
+    if method not in GRASP_METHODS:
+        raise ValueError(f"--method {method!r}: grasp methods are {', '.join(GRASP_METHODS)}")
+    if method == "entropy":
+        result = select_grasps_entropy(capture.points_C, X_WC=capture.X_WC)
+    else:
+        if capture.intrinsics is None:
+            raise ValueError(f"--method {method}: needs an image grid (an organized PCD or a "
+                             "depth PNG), not an unorganized cloud")
+        depth = capture.points_C[..., 2]
+        if method == "wrinkledness":
+            result = select_grasps_wrinkledness(depth, capture.intrinsics, X_WC=capture.X_WC)
+        else:
+            if capture.colors is None:
+                raise ValueError("--method mgac: needs colour (an organized PCD with rgb)")
+            result = select_grasps_mgac(capture.colors, depth, capture.intrinsics,
+                                        X_WC=capture.X_WC)
+    record = {"method": "grasp", "grasp_method": method, **result.as_dict()}
     if result.maps is not None:
         score = np.asarray(result.maps.score, dtype=np.float64)
-        picture = _colormap(score, 0.0, 1.0)
-        cv2.imwrite(str(out / "entropy.png"), picture)
+        picture = _colormap(score, float(np.nanmin(score)) if np.isfinite(score).any() else 0.0,
+                            float(np.nanmax(score)) if np.isfinite(score).any() else 1.0)
+        cv2.imwrite(str(out / ("entropy.png" if method == "entropy" else f"{method}.png")),
+                    picture)
         for c in result.candidates:
             if c.pixel_rc is not None:
                 r, col = (int(v) // result.maps.stride for v in c.pixel_rc)
@@ -149,16 +195,19 @@ def _finite_or_none(value) -> float | None:
 
 
 def perceive(method: str, input_path: Path, out: Path, *, camera_pose_text: str | None = None,
-             intrinsics_text: str | None = None) -> dict:
+             intrinsics_text: str | None = None, grasp_method: str | None = None) -> dict:
     """Runs ``method`` on ``input_path`` and writes ``out/result.json``; returns the record."""
     if method not in METHODS:
         raise ValueError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    if grasp_method is not None and method != "grasp":
+        raise ValueError(f"--method: only 'perceive grasp' takes a method, not '{method}'")
     pose = camera_pose(parse_floats(camera_pose_text, 6, "--camera-pose")
                        if camera_pose_text else list(DEFAULT_CAMERA_POSE))
     intrinsics = parse_floats(intrinsics_text, 4, "--intrinsics") if intrinsics_text else None
     capture = load_capture(Path(input_path), pose, intrinsics)
     out.mkdir(parents=True, exist_ok=True)
-    record = (perceive_wild if method == "wild" else perceive_grasp)(capture, out)
+    record = (perceive_wild(capture, out) if method == "wild"
+              else perceive_grasp(capture, out, grasp_method or "entropy"))
     record["input"] = str(input_path)
     (out / "result.json").write_text(json.dumps(record, indent=2) + "\n")
     return record

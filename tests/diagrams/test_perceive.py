@@ -43,6 +43,34 @@ def test_perceive_on_a_real_kinect_cloud(method, tmp_path, capsys):
         assert (tmp_path / "entropy.png").is_file()
 
 
+@pytest.mark.parametrize("grasp_method", ["mgac", "wrinkledness"])
+def test_perceive_grasp_image_methods_on_a_real_kinect_cloud(grasp_method, tmp_path, capsys):
+    capture = REAL / "towel01_1_fold.pcd"
+    status, err = _run(capsys, "grasp", capture, "--method", grasp_method, "--out", tmp_path)
+    assert status == 0, err
+    result = json.loads((tmp_path / "result.json").read_text())
+    assert result["grasp_method"] == grasp_method
+    assert (result["status"] == "ok") != bool(result["reason"])
+    for grasp in result["grasps"]:
+        assert grasp["method"] == grasp_method
+        z = np.array(grasp["rotation_matrix"])[:, 2]
+        assert z @ [0, 0, -1.0] > 0.99  # approach straight down in the z-up world
+        assert 0.0 < grasp["position_m"][2] < 1.2  # below the default camera, 1.2 m up
+    assert (tmp_path / f"{grasp_method}.png").is_file()
+
+
+def test_intrinsics_of_an_organized_cloud_are_recovered():
+    from diagrams.perceive import fit_intrinsics
+    from systems.camera import CameraIntrinsics
+    from systems.grasp.cloud import depth_to_points
+
+    k = CameraIntrinsics(64, 48, 52.0, 51.0, 31.5, 24.0)
+    depth = np.full((48, 64), 1.5)
+    depth[::7, ::5] = np.nan
+    fit = fit_intrinsics(depth_to_points(depth, k), Path("x.pcd"))
+    assert (fit.fx, fit.fy, fit.cx, fit.cy) == pytest.approx((52.0, 51.0, 31.5, 24.0), abs=1e-6)
+
+
 def test_perceive_on_a_depth_png_of_a_flat_table_finds_nothing_to_iron(tmp_path, capsys):
     depth_mm = np.full((120, 160), 1000, dtype=np.uint16)  # a plane 1 m from the camera
     png = tmp_path / "flat.png"
@@ -58,6 +86,7 @@ def test_perceive_on_a_depth_png_of_a_flat_table_finds_nothing_to_iron(tmp_path,
     (["wild", "/nonexistent/cloud.pcd"], "no such file"),
     (["wild", "depth.png"], "--intrinsics"),
     (["grasp", "cloud.xyz"], "unsupported input"),
+    (["wild", "cloud.pcd", "--method", "mgac"], "only 'perceive grasp'"),
     (["wild", "flat.png", "--intrinsics", "1,2,3"], "--intrinsics"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, words, tmp_path, capsys, monkeypatch):
