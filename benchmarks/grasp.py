@@ -14,6 +14,8 @@ convexity-only saving.
 
     .venv/bin/python benchmarks/grasp.py picks --methods entropy --bins 50
     .venv/bin/python benchmarks/grasp.py picks --methods mgac,wrinkledness --bins 50
+    .venv/bin/python benchmarks/grasp.py picks --methods mgac,wrinkledness --start 30 \
+        --bins 20 --file-tag b   # a second process on the upper bins
     .venv/bin/python benchmarks/grasp.py timing
     .venv/bin/python benchmarks/grasp.py summary
 """
@@ -82,43 +84,56 @@ def _rendered_bin(seed: int, width: int, height: int):
     return scenario, images
 
 
-def _select_time(scenario, images, method: str, params=None, repeats: int = 3) -> float:
+def _select_time(scenario, images, method: str, params=None, repeats: int = 3
+                 ) -> tuple[float, float]:
+    """Median wall and CPU time (s) of one selection on fixed images. CPU time (all threads
+    of this process) is what the selection costs when other work shares the cores."""
     selector = GraspSelector(camera_info(scenario.cameras[CAMERA]), method, params)
     context = selector.CreateDefaultContext()
     selector.GetInputPort("rgb_image").FixValue(context, images["rgb_image"])
-    selector.GetInputPort("depth_image").FixValue(context, images["depth_image"])
     selector.GetInputPort("X_WC").FixValue(context, images["body_pose_in_world"])
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats + 1):
-        context.SetTime(context.get_time() + 1.0)  # new input value → recompute
-        selector.GetInputPort("depth_image").FixValue(context, images["depth_image"])
-        start = time.perf_counter()
+        selector.GetInputPort("depth_image").FixValue(context, images["depth_image"])  # recompute
+        w0, c0 = time.perf_counter(), time.process_time()
         selector.GetOutputPort("grasp_candidates").Eval(context)
-        times.append(time.perf_counter() - start)
-    return float(np.median(times[1:]))  # the first call compiles / warms caches
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return float(np.median(wall[1:])), float(np.median(cpu[1:]))  # the first call warms up
 
 
 def timing(bins: int, path: Path) -> None:
     rows = {}
+    variants = {"entropy": ("entropy", None), "mgac": ("mgac", None),
+                "wrinkledness": ("wrinkledness", None),
+                "entropy_convex_only": ("entropy", EntropyGraspParams(convex_only=True))}
     for width, height in ((224, 171), (512, 424)):
-        per = {m: [] for m in ("entropy", "mgac", "wrinkledness", "entropy_convex_only")}
+        wall = {name: [] for name in variants}
+        cpu = {name: [] for name in variants}
         for k in range(bins):
             scenario, images = _rendered_bin(SEED0 + k, width, height)
-            for m in ("entropy", "mgac", "wrinkledness"):
-                per[m].append(_select_time(scenario, images, m))
-            per["entropy_convex_only"].append(_select_time(
-                scenario, images, "entropy", EntropyGraspParams(convex_only=True)))
-        rows[f"{width}x{height}"] = {m: round(float(np.mean(v)), 4) for m, v in per.items()}
-        r = rows[f"{width}x{height}"]
-        r["convex_only_time_ratio"] = round(r["entropy_convex_only"] / r["entropy"], 3)
-        print(f"{width}x{height}: " + ", ".join(f"{m} {v}" for m, v in r.items()), flush=True)
-    path.write_text(json.dumps({"selection_time_s": rows, "bins": bins}, indent=2) + "\n")
+            for name, (method, params) in variants.items():
+                w, c = _select_time(scenario, images, method, params)
+                wall[name].append(w)
+                cpu[name].append(c)
+        row = {"wall_s": {n: round(float(np.mean(v)), 4) for n, v in wall.items()},
+               "cpu_s": {n: round(float(np.mean(v)), 4) for n, v in cpu.items()}}
+        row["convex_only_time_ratio_wall"] = round(
+            row["wall_s"]["entropy_convex_only"] / row["wall_s"]["entropy"], 3)
+        row["convex_only_time_ratio_cpu"] = round(
+            row["cpu_s"]["entropy_convex_only"] / row["cpu_s"]["entropy"], 3)
+        rows[f"{width}x{height}"] = row
+        print(f"{width}x{height}: {json.dumps(row)}", flush=True)
+    path.write_text(json.dumps({"selection_time": rows, "bins": bins}, indent=2) + "\n")
 
 
 def summary(path: Path) -> None:
-    records = []
+    records, seen = [], set()
     for f in sorted(RESULTS.glob("grasp_picks_*.json")):
-        records += json.loads(f.read_text())
+        for r in json.loads(f.read_text()):
+            if (r["seed"], r["method"]) not in seen:  # files of split runs may overlap
+                seen.add((r["seed"], r["method"]))
+                records.append(r)
     methods = sorted({r["method"] for r in records})
     out = {"methods": summarize(records, methods)}
     for m, row in out["methods"].items():
@@ -137,6 +152,7 @@ def main() -> None:
     p.add_argument("--methods", default="entropy,mgac,wrinkledness")
     p.add_argument("--start", type=int, default=0)
     p.add_argument("--bins", type=int, default=50)
+    p.add_argument("--file-tag", default="", help="suffix of the result file (split runs)")
     t = sub.add_parser("timing")
     t.add_argument("--bins", type=int, default=3)
     sub.add_parser("summary")
@@ -144,7 +160,9 @@ def main() -> None:
     RESULTS.mkdir(exist_ok=True)
     if args.command == "picks":
         methods = parse_methods(args.methods)
-        picks(methods, args.start, args.bins, RESULTS / f"grasp_picks_{'_'.join(methods)}.json")
+        tag = f"_{args.file_tag}" if args.file_tag else ""
+        picks(methods, args.start, args.bins,
+              RESULTS / f"grasp_picks_{'_'.join(methods)}{tag}.json")
     elif args.command == "timing":
         timing(args.bins, RESULTS / "grasp_timing.json")
     else:

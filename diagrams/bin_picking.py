@@ -273,6 +273,10 @@ def summarize(records: list[dict], methods: list[str]) -> dict:
             "successes": successes,
             "success_rate": round(successes / len(mine), 4) if mine else 0.0,
             "mean_selection_time_s": round(float(np.mean(times)), 4) if times else None,
+            "single_garment_successes": sum(r["success"] and r["garments_held"] == 1
+                                            for r in mine),
+            "single_garment_rate": round(sum(r["success"] and r["garments_held"] == 1
+                                             for r in mine) / len(mine), 4) if mine else 0.0,
             "no_grasp_found": sum(not r["attempted"] for r in mine),
             "multiple_garments_held": sum(r["garments_held"] > 1 for r in mine),
             "bins": len({r["seed"] for r in mine}),

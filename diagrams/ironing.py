@@ -2,13 +2,19 @@
 
 ::
 
-    station ── overhead_camera.depth/rgb/pose ─→ WiLDPathPlanner ── plan ─→ IroningSupervisor
-       ▲   └── arm.state_estimated, iron.wrench ─→ HybridForceController ←── stroke ──┘
-       └──────────────── arm.position ←─────────── position_command   status ──→ supervisor
+    station ── {camera}.depth/rgb/pose, per view ─→ TsdfFusion ── point_cloud ─→ WiLDPathPlanner
+       ▲   └── arm.state_estimated, iron.wrench ─→ HybridForceController     plan ─→ Supervisor
+       └──────────────── arm.position ←─────────── position_command ←── stroke ──┘   ↑ status
+
+Reconstruction (§4.1, the paper's Kinect Fusion): the depth views of every depth camera of
+the scenario (``IroningTaskParams.cameras``; the ironing scenarios have two Kinect v2, and
+``single_view`` one) are fused by ``TsdfFusion`` in a TSDF volume over the board (its box
+from the board's collision geometry, grown by ``fusion_margin_m``) into one cloud, which
+the planner segments; one view works the same way.
 
 The supervisor's state machine (abstract state, periodic unrestricted update): wait until
 the controller has parked the iron out of the camera's view → wait for a fresh camera frame
-→ PERCEIVE (evaluate the planner's plan: WiLD on the overhead depth, one view) → if the
+→ PERCEIVE (evaluate the planner's plan: WiLD on the fused cloud) → if the
 wrinkleness (eq. 11) is below ε, the plan is empty ("no wrinkle", "no garment", ...) or N
 strokes were made: DONE; else send the path as a stroke and wait until the controller has
 ironed it and parked again → PERCEIVE ... The planner renders and plans only when the
@@ -20,7 +26,9 @@ and ``force_error_max_frac`` (|F_z − F_dz| / |F_dz| over every FOLLOW sample o
 controller's low-passed F/T reading), ``path_error_rms_m`` (board-plane distance of the
 iron to the path while following), ``time_per_iteration_s`` (simulated time of each stroke,
 from sending the path to parked again); plus ``sim_time_s``, ``wall_time_s``,
-``real_time_factor`` and extras (below). Simulation-only scoring figures come from the
+``real_time_factor`` and extras (below), among them ``views_fused`` (depth views fused
+per perception) and ``fused_points`` (points of the fused cloud, one per perception).
+Simulation-only scoring figures come from the
 ``cloth.ground_truth`` port, never seen by the algorithms.
 """
 
@@ -35,7 +43,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Meshcat
+from pydrake.geometry import Box, Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from tqdm import tqdm
@@ -48,6 +56,8 @@ from stations.cameras import camera_info
 from stations.scenario import Scenario
 from stations.station import make_station, station_plant
 from systems.ironing.force_control import Phase
+from systems.ironing.fusion import FusionParams
+from systems.ironing.fusion_system import TsdfFusion
 from systems.ironing.hybrid_force_controller import (
     PHASE_CODES,
     TELEMETRY,
@@ -86,6 +96,16 @@ class IroningTaskParams:
     controller: HybridForceControllerParams = field(
         default_factory=HybridForceControllerParams)
     planner: PlannerParams = field(default_factory=lambda: STATION_PLANNER)
+    # Reconstruction: the scenario cameras whose depth views are fused (empty: every camera
+    # with depth, in scenario order), the TSDF parameters, and (when ``fusion.bounds_W`` is
+    # None) the fusion volume: the board's box grown by ``fusion_margin_m`` sideways, from
+    # ``fusion_below_m`` below its top to ``fusion_above_m`` above (ours; the planner looks
+    # no higher than garment_max_height_m = 0.10 m above the board).
+    cameras: tuple[str, ...] = ()
+    fusion: FusionParams = field(default_factory=FusionParams)
+    fusion_margin_m: float = 0.10
+    fusion_below_m: float = 0.05
+    fusion_above_m: float = 0.15
 
     def __post_init__(self) -> None:
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 0):
@@ -95,9 +115,14 @@ class IroningTaskParams:
             raise ValueError("wrinkleness_epsilon must be non-negative")
         if self.strokes not in ("wild", "straight"):
             raise ValueError(f"strokes must be 'wild' or 'straight', got {self.strokes!r}")
-        for name in ("update_period_s", "fresh_frame_s"):
+        for name in ("update_period_s", "fresh_frame_s", "fusion_above_m"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive")
+        for name in ("fusion_margin_m", "fusion_below_m"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be non-negative")
+        if isinstance(self.cameras, str):
+            raise ValueError(f"cameras must be a tuple of camera names, got {self.cameras!r}")
 
 
 @dataclass(frozen=True)
@@ -229,13 +254,64 @@ def straight_stroke(plan: IroningPlan, axis_W=(0.0, 1.0, 0.0), margin_m: float =
 class IroningDiagram:
     diagram: Diagram
     station: Diagram
+    fusion: TsdfFusion
     planner: WiLDPathPlanner
     controller: HybridForceController
     supervisor: IroningSupervisor
     telemetry: VectorLogSink
 
 
-def check_ironing_scenario(scenario: Scenario) -> None:
+def ironing_views(scenario: Scenario, params: IroningTaskParams = IroningTaskParams()
+                  ) -> list[str]:
+    """The cameras whose depth views are fused: ``params.cameras``, or every camera of the
+    scenario with depth (ValueError when there is none, or a named one is missing)."""
+    if params.cameras:
+        for name in params.cameras:
+            if name not in scenario.cameras:
+                raise ValueError(f"ironing: no camera '{name}' to fuse (cameras: "
+                                 f"{', '.join(scenario.cameras) or 'none'})")
+            if not scenario.cameras[name].depth:
+                raise ValueError(f"ironing: camera '{name}' has no depth image to fuse")
+        return list(params.cameras)
+    names = [name for name, camera in scenario.cameras.items() if camera.depth]
+    if not names:
+        raise ValueError(f"ironing needs a depth camera over the board, e.g. '{CAMERA}' "
+                         f"(cameras: {', '.join(scenario.cameras) or 'none'})")
+    return names
+
+
+def board_fusion_volume(station: Diagram, params: IroningTaskParams = IroningTaskParams()
+                        ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The TSDF volume (world box (min_xyz, max_xyz)) over the board: the world box of the
+    board's top (its highest collision box, from the scene graph; the board is welded) grown
+    by ``params.fusion_margin_m`` sideways, from ``fusion_below_m`` below its top to
+    ``fusion_above_m`` above."""
+    plant = station_plant(station)
+    inspector = station.GetSubsystemByName("scene_graph").model_inspector()
+    context = plant.CreateDefaultContext()
+    best = None
+    for body_index in plant.GetBodyIndices(plant.GetModelInstanceByName("board")):
+        body = plant.get_body(body_index)
+        X_WB = plant.EvalBodyPoseInWorld(context, body)
+        for gid in plant.GetCollisionGeometriesForBody(body):
+            shape = inspector.GetShape(gid)
+            if not isinstance(shape, Box):
+                continue
+            half = np.array([shape.width(), shape.depth(), shape.height()]) / 2
+            corners = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * half
+            p_W = (X_WB @ inspector.GetPoseInFrame(gid)).multiply(corners.T).T
+            if best is None or p_W[:, 2].max() > best[:, 2].max():
+                best = p_W
+    if best is None:
+        raise ValueError("ironing: the board model has no box collision geometry")
+    m, top = params.fusion_margin_m, best[:, 2].max()
+    lo = (*(best[:, :2].min(axis=0) - m), top - params.fusion_below_m)
+    hi = (*(best[:, :2].max(axis=0) + m), top + params.fusion_above_m)
+    return tuple(float(v) for v in lo), tuple(float(v) for v in hi)
+
+
+def check_ironing_scenario(scenario: Scenario,
+                           params: IroningTaskParams = IroningTaskParams()) -> None:
     """Bad input for the ironing task, named (ValueError)."""
     if not scenario.garments:
         raise ValueError("ironing needs a garment on the board: use --scenario-name "
@@ -244,9 +320,7 @@ def check_ironing_scenario(scenario: Scenario) -> None:
     if scenario.garments[0].placement != "board":
         raise ValueError(f"ironing: garments[0].placement is '{scenario.garments[0].placement}'"
                          ", the garment must lie on the board (placement: board)")
-    if CAMERA not in scenario.cameras:
-        raise ValueError(f"ironing needs the camera '{CAMERA}' (cameras: "
-                         f"{', '.join(scenario.cameras) or 'none'})")
+    ironing_views(scenario, params)
     if "iron" not in scenario.force_torque_sensors:
         raise ValueError("ironing needs the force/torque sensor 'iron'")
 
@@ -254,16 +328,29 @@ def check_ironing_scenario(scenario: Scenario) -> None:
 def build_ironing(scenario: Scenario, params: IroningTaskParams = IroningTaskParams(),
                   meshcat: Meshcat | None = None) -> IroningDiagram:
     """The ironing task diagram of ``scenario`` (see the module docstring)."""
-    check_ironing_scenario(scenario)
+    check_ironing_scenario(scenario, params)
+    views = ironing_views(scenario, params)
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
     plant = station_plant(station)
     iron = plant.GetModelInstanceByName("iron")
-    planner = builder.AddNamedSystem("wild_planner", WiLDPathPlanner(
-        params.planner, camera_info=camera_info(scenario.cameras[CAMERA])))
-    for port, name in (("depth_image", "depth_image"), ("color_image", "rgb_image"),
-                       ("camera_pose", "body_pose_in_world")):
-        builder.Connect(station.GetOutputPort(f"{CAMERA}.{name}"), planner.GetInputPort(port))
+    fusion_params = params.fusion
+    if fusion_params.bounds_W is None:
+        fusion_params = replace(fusion_params, bounds_W=board_fusion_volume(station, params))
+    fusion = builder.AddNamedSystem("tsdf_fusion", TsdfFusion(
+        [camera_info(scenario.cameras[name]) for name in views], fusion_params,
+        view_names=views))
+    with_color = all(scenario.cameras[name].rgb for name in views)  # colour of all or none
+    for k, name in enumerate(views):
+        builder.Connect(station.GetOutputPort(f"{name}.depth_image"),
+                        fusion.GetInputPort(f"depth_image_{k}"))
+        builder.Connect(station.GetOutputPort(f"{name}.body_pose_in_world"),
+                        fusion.GetInputPort(f"camera_pose_{k}"))
+        if with_color:
+            builder.Connect(station.GetOutputPort(f"{name}.rgb_image"),
+                            fusion.GetInputPort(f"color_image_{k}"))
+    planner = builder.AddNamedSystem("wild_planner", WiLDPathPlanner(params.planner))
+    builder.Connect(fusion.GetOutputPort("point_cloud"), planner.GetInputPort("point_cloud"))
     controller = builder.AddNamedSystem("hybrid_force_controller", HybridForceController(
         plant, plant.GetModelInstanceByName("arm"), plant.GetFrameByName("soleplate", iron),
         plant.GetFrameByName("ft_sensor", iron), params.controller))
@@ -281,7 +368,8 @@ def build_ironing(scenario: Scenario, params: IroningTaskParams = IroningTaskPar
                                 params.controller.period_s)
     diagram = builder.Build()
     diagram.set_name("ironing")
-    return IroningDiagram(diagram, station, planner, controller, supervisor, telemetry)
+    return IroningDiagram(diagram, station, fusion, planner, controller, supervisor,
+                          telemetry)
 
 
 def ground_truth_wrinkle_height_m(truth, board_z_m: float, ridge: np.ndarray) -> float:
@@ -370,6 +458,8 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
         "path_error_rms_m": _finite(np.sqrt(np.mean(path_err**2))) if len(path_err) else None,
         "time_per_iteration_s": [_finite(k.end_s - k.start_s) for k in strokes],
         "perception_time_s": [round(p.wall_s, 4) for p in s.perceptions],
+        "views_fused": task.fusion.num_views,
+        "fused_points": [int(p.plan.n_input_points) for p in s.perceptions],
         "faults": [k.fault for k in strokes if k.fault],
         "follow_time_s": round(float(follow.sum()) * params.controller.period_s, 3),
         "desired_force_z_N": f_d,

@@ -2,7 +2,8 @@
 
 Pure functions (numpy / Open3D in, small frozen dataclasses out):
 
-* ``fusion``: ``depth_to_cloud``, ``fuse_depth_views`` (TSDF fusion of depth views);
+* ``fusion``: ``depth_to_cloud``, ``fuse_depth_views`` / ``fuse_with_params`` (TSDF fusion
+  of depth views, ``FusionParams``);
 * ``segmentation``: ``segment_garment`` (board plane by RANSAC, colour k-means, Euclidean
   clustering; §4.1, eqs. 5–6);
 * ``wild``: ``wild_descriptor`` / ``estimate_normals`` / ``compute_wild`` (eq. 7);
@@ -13,7 +14,9 @@ Pure functions (numpy / Open3D in, small frozen dataclasses out):
 * ``planner``: ``plan_ironing(cloud_W, params) -> IroningPlan`` (all of §4.1);
 * ``force_control``: ``force_control_step(state, measurement, params)`` (§4.2, eq. 9).
 
-Drake system: ``wild_system.WiLDPathPlanner`` (imported from its module).
+Drake systems (imported from their modules): ``fusion_system.TsdfFusion`` (N depth views →
+one fused cloud), ``wild_system.WiLDPathPlanner``,
+``hybrid_force_controller.HybridForceController``.
 """
 
 from systems.ironing.force_control import (
@@ -25,7 +28,13 @@ from systems.ironing.force_control import (
     force_control_step,
     iron_force_z,
 )
-from systems.ironing.fusion import CameraIntrinsics, depth_to_cloud, fuse_depth_views
+from systems.ironing.fusion import (
+    CameraIntrinsics,
+    FusionParams,
+    depth_to_cloud,
+    fuse_depth_views,
+    fuse_with_params,
+)
 from systems.ironing.planner import IroningPlan, PlannerParams, plan_ironing
 from systems.ironing.rsd import RsdParams, rsd_descriptor
 from systems.ironing.segmentation import SegmentationParams, segment_garment
@@ -37,6 +46,7 @@ __all__ = [
     "ForceControlParams",
     "ForceControlState",
     "ForceMeasurement",
+    "FusionParams",
     "IroningPlan",
     "Phase",
     "PlannerParams",
@@ -46,6 +56,7 @@ __all__ = [
     "depth_to_cloud",
     "force_control_step",
     "fuse_depth_views",
+    "fuse_with_params",
     "iron_force_z",
     "plan_ironing",
     "rsd_descriptor",

@@ -81,7 +81,9 @@ class IroningPlan:
       gaps that the closing fills inside the garment take the nearest occupied cell's value;
     * ``garment_mask`` (H, W): G, the projected garment after the closing;
     * ``projection``: the plane projection (maps pixels ↔ world), None without a garment;
-    * ``reason``: why the plan is empty ("" otherwise).
+    * ``reason``: why the plan is empty ("" otherwise);
+    * ``n_input_points``, ``n_garment_points``: finite points of the input cloud, and of
+      the garment segmented from it.
     """
 
     path_W: np.ndarray
@@ -99,6 +101,7 @@ class IroningPlan:
     descriptor: str = "wild"
     reason: str = ""
     n_garment_points: int = 0
+    n_input_points: int = 0  # finite points of the input cloud
     segmentation_method: str = ""
     timings_s: dict = field(default_factory=dict)
 
@@ -146,9 +149,10 @@ def plan_ironing(cloud_W: o3d.geometry.PointCloud | np.ndarray | CloudArrays,
     if seg.is_empty:
         return IroningPlan.empty(seg.reason, board_normal_W=seg.board_normal_W,
                                  board_point_W=seg.board_point_W, descriptor=params.descriptor,
-                                 timings_s=timings)
+                                 n_input_points=len(arrays.points), timings_s=timings)
     common = dict(board_normal_W=seg.board_normal_W, board_point_W=seg.board_point_W,
                   descriptor=params.descriptor, n_garment_points=len(seg.points_W),
+                  n_input_points=len(arrays.points),
                   segmentation_method=seg.method, timings_s=timings)
 
     t = time.perf_counter()

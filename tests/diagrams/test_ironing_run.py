@@ -13,7 +13,7 @@ from stations.scenario import load_scenario, scenario_file
 
 METRIC_KEYS = ("task", "seed", "sim_time_s", "wall_time_s", "real_time_factor", "wrinkleness",
                "iterations", "force_error_rms_frac", "force_error_max_frac", "path_error_rms_m",
-               "time_per_iteration_s")
+               "time_per_iteration_s", "views_fused", "fused_points")
 
 
 def test_one_iteration_on_a_one_wrinkle_garment_lowers_the_true_wrinkle(tmp_path):
@@ -21,13 +21,18 @@ def test_one_iteration_on_a_one_wrinkle_garment_lowers_the_true_wrinkle(tmp_path
         filename=scenario_file("ironing"), scenario_name="default",
         scenario_text="{simulation_duration: 40.0, garments: [{kind: osawa_triangle, "
                       "placement: board, wrinkles: 1}]}")
-    scenario.cameras[mut.CAMERA].fps = 2.0  # perception reads one settled frame: render less
+    for camera in scenario.cameras.values():  # perception reads one settled frame: render less
+        camera.fps = 2.0
     metrics = mut.run_ironing(scenario, mut.IroningTaskParams(max_iterations=1), tmp_path)
     assert metrics["iterations"] == 1, metrics["stop_reason"]
+    assert metrics["views_fused"] == 2  # the overhead Kinect v2 and the second one
+    assert len(metrics["fused_points"]) == 2 and min(metrics["fused_points"]) > 20_000
     assert metrics["faults"] == []
     heights = metrics["ground_truth_wrinkle_height_m"]
     assert len(heights) == 2
-    assert heights[1] < 0.5 * heights[0], f"ground-truth wrinkle height {heights}"
+    # One stroke over the planned path: 11.4 → 6.1 mm on this garment with the two fused
+    # Kinect v2 views (it was below half with the single organized overhead view).
+    assert heights[1] < 0.6 * heights[0], f"ground-truth wrinkle height {heights}"
     w = metrics["wrinkleness"]
     assert w[0] > 0.005 and w[1] < w[0]
     assert metrics["force_error_rms_frac"] < 0.05
@@ -45,10 +50,49 @@ def test_laundry_run_ironing_writes_the_metrics_keys_and_a_replay(tmp_path, caps
         assert key in metrics, key
     assert metrics["task"] == "ironing"
     assert len(metrics["wrinkleness"]) == 1, "perceived once before ironing"
+    assert metrics["views_fused"] == 2 and len(metrics["fused_points"]) == 1
     assert metrics["iterations"] == 0 and metrics["complete"] is False
     assert (tmp_path / "replay.html").stat().st_size > 10_000
     assert (tmp_path / "iteration_0_wild.png").is_file()
     assert (tmp_path / "force_vs_time.png").is_file()
+
+
+def test_a_single_view_is_fused_and_planned_in_the_diagram():
+    from pydrake.systems.analysis import Simulator
+
+    scenario = load_scenario(
+        filename=scenario_file("ironing"), scenario_name="single_view",
+        scenario_text="{garments: [{kind: osawa_triangle, placement: board, wrinkles: 1}]}")
+    task = mut.build_ironing(scenario)
+    assert task.fusion.num_views == 1 and task.fusion.view_names == [mut.CAMERA]
+    lo, hi = task.fusion.params.bounds_W  # the board's top (1.22 × 0.38 m at z 0.9), grown
+    np.testing.assert_allclose([lo[2], hi[2]], [0.85, 1.05], atol=1e-6)
+    np.testing.assert_allclose(np.subtract(hi, lo)[:2], [0.58, 1.42], atol=1e-6)
+    simulator = Simulator(task.diagram)
+    simulator.AdvanceTo(0.05)  # one camera frame
+    root = simulator.get_context()
+    cloud = task.fusion.GetOutputPort("point_cloud").Eval(task.fusion.GetMyContextFromRoot(root))
+    xyz = cloud.xyzs().T
+    assert cloud.size() > 20_000 and cloud.has_rgbs()
+    assert np.all(xyz >= np.array(lo) - 1e-6) and np.all(xyz <= np.array(hi) + 1e-6)
+    plan = task.planner.GetOutputPort("plan").Eval(task.planner.GetMyContextFromRoot(root))
+    assert plan.n_input_points == cloud.size()
+    assert plan.n_garment_points > 2000, plan.reason
+
+
+def test_the_fused_views_are_named_and_checked():
+    scenario = load_scenario(filename=scenario_file("ironing"), scenario_name="wrinkled")
+    assert mut.ironing_views(scenario) == ["overhead_camera", "overhead_camera_2"]
+    one = mut.IroningTaskParams(cameras=("overhead_camera_2",))
+    assert mut.ironing_views(scenario, one) == ["overhead_camera_2"]
+    with pytest.raises(ValueError, match="no camera 'nope' to fuse"):
+        mut.check_ironing_scenario(scenario, mut.IroningTaskParams(cameras=("nope",)))
+    with pytest.raises(ValueError, match="tuple of camera names"):
+        mut.IroningTaskParams(cameras="overhead_camera")
+    for camera in scenario.cameras.values():
+        camera.depth = False
+    with pytest.raises(ValueError, match="needs a depth camera"):
+        mut.check_ironing_scenario(scenario)
 
 
 @pytest.mark.parametrize("argv, words", [

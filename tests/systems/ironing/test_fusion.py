@@ -114,3 +114,74 @@ def test_fusion_input_checks():
         mut.CameraIntrinsics(0, 10, 1, 1, 0, 0)
     empty = mut.fuse_depth_views([np.zeros((K.height, K.width))], K, [np.eye(4)])
     assert len(empty.points) == 0
+
+
+def ridge_height(xy):
+    return 0.3 + 0.02 * np.exp(-0.5 * (xy[:, 0] / 0.02) ** 2)
+
+
+def normal_distance_to_ridge(pts: np.ndarray) -> np.ndarray:
+    x = pts[:, 0]
+    slope = -0.02 * x / 0.02**2 * np.exp(-0.5 * (x / 0.02) ** 2)
+    return np.abs(pts[:, 2] - ridge_height(pts[:, :2])) / np.sqrt(1 + slope**2)
+
+
+def test_two_views_of_a_ridge_fuse_denser_than_either_view_and_on_the_surface():
+    Xs = [looking_down([0.0, 0.0, 1.0]), looking_down([0.12, 0.1, 0.95], 0.2, -0.15)]
+    depths = [render_height_field(X, ridge_height) for X in Xs]
+    bounds = ((-0.3, -0.3, 0.25), (0.3, 0.3, 0.4))
+    fused = np.asarray(mut.fuse_depth_views(depths, K, Xs, 0.003, bounds_W=bounds).points)
+    err = normal_distance_to_ridge(fused)
+    assert np.percentile(err, 99) < 0.002 and err.max() < 0.003
+    assert fused[:, 2].max() > 0.317  # the crest survives
+
+    def in_patch(p):  # a 0.1 m square over the ridge that both views see
+        return int(np.sum(np.all(np.abs(p[:, :2]) < 0.05, axis=1)))
+
+    views = [np.asarray(mut.depth_to_cloud(d, K, X).points) for d, X in zip(depths, Xs,
+                                                                          strict=True)]
+    assert in_patch(fused) > 1.5 * max(in_patch(v) for v in views)
+    # And it covers what either view sees.
+    for v in views:
+        v = v[np.all((v >= bounds[0]) & (v <= bounds[1]), axis=1)]
+        assert np.all(fused[:, :2].min(0) < v[:, :2].min(0) + 0.01)
+        assert np.all(fused[:, :2].max(0) > v[:, :2].max(0) - 0.01)
+
+
+def test_the_fusion_volume_crops_the_views():
+    Xs = [looking_down([0.0, 0.0, 1.0]), looking_down([0.1, 0.0, 1.0], 0.1)]
+    depths = [render_height_field(X, ridge_height) for X in Xs]
+    bounds = ((-0.1, -0.05, 0.2), (0.1, 0.05, 0.35))
+    pts = np.asarray(mut.fuse_with_params(depths, K, Xs, mut.FusionParams(
+        voxel_m=0.003, bounds_W=bounds)).points)
+    assert len(pts) > 500
+    assert np.all(pts >= bounds[0]) and np.all(pts <= bounds[1])
+    assert np.ptp(pts[:, 0]) > 0.18 and np.ptp(pts[:, 1]) > 0.08
+    nothing = ((1.0, 1.0, 0.0), (1.1, 1.1, 0.1))  # a volume that no view sees
+    assert len(mut.fuse_depth_views(depths, K, Xs, bounds_W=nothing).points) == 0
+
+
+def test_fusion_errors_name_the_view():
+    d = np.ones((K.height, K.width))
+    X = looking_down([0.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match=r"cam_b: depth image .* does not match"):
+        mut.fuse_depth_views([d, np.ones((5, 5))], K, [X, X], view_names=["cam_a", "cam_b"])
+    with pytest.raises(ValueError, match="view 1: a camera pose must be a rigid"):
+        mut.fuse_depth_views([d, d], K, [X, np.diag([1.0, 1.0, 2.0, 1.0])])
+    with pytest.raises(ValueError, match="view 0: a camera pose must be a finite 4×4"):
+        mut.fuse_depth_views([d], K, [np.eye(3)])
+    with pytest.raises(ValueError, match="colour image"):
+        mut.fuse_depth_views([d], K, [X], colors=[np.zeros((4, 4, 3), np.uint8)])
+    with pytest.raises(ValueError, match="2 depth views but 1 intrinsics"):
+        mut.fuse_depth_views([d, d], [K], [X, X])
+    with pytest.raises(ValueError, match="view names"):
+        mut.fuse_depth_views([d], K, [X], view_names=["a", "b"])
+    with pytest.raises(ValueError, match="intrinsics must be a CameraIntrinsics"):
+        mut.fuse_depth_views([d], [(160, 120)], [X])
+    for bounds in (((0, 0, 0), (1, 1)), ((0, 0, 1), (1, 1, 0)), ((0, 0, np.nan), (1, 1, 1))):
+        with pytest.raises(ValueError, match="bounds_W"):
+            mut.fuse_depth_views([d], K, [X], bounds_W=bounds)
+    for bad in (dict(voxel_m=0.0), dict(trunc_voxels=0.5), dict(max_depth_m=-1.0),
+                dict(bounds_W=((0, 0, 0), (0, 1, 1)))):
+        with pytest.raises(ValueError):
+            mut.FusionParams(**bad)
