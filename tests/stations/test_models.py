@@ -86,6 +86,8 @@ SPECS = [
     Spec("scene/laundry_basket.sdf", "laundry_basket", "laundry_basket", 1.5, 0, 0,
          ("laundry_basket", "inner_floor_center")),
     Spec("scene/pedestal.sdf", "pedestal", "pedestal", 40.0, 0, 0, ("pedestal", "top_center")),
+    Spec("scene/bin_stand.sdf", "bin_stand", "bin_stand", 12.0, 0, 0,
+         ("bin_stand", "top_center")),
     Spec("washer/washer.sdf", "washer", "washer", 70.0, 0, 0,
          ("washer", "drum_opening_center", "drum_center", "apriltag")),
 ]
@@ -428,6 +430,7 @@ SURFACE_FRAMES = [  # (model, frame whose +z is the outward normal of a surface 
     ("ironing_board", "top_center"),
     ("laundry_basket", "inner_floor_center"),
     ("pedestal", "top_center"),
+    ("bin_stand", "top_center"),
 ]
 
 
@@ -466,6 +469,7 @@ def test_table_board_pedestal_heights():
     assert load("table").X_WF("top_center").translation()[2] == pytest.approx(0.75)
     assert load("ironing_board").X_WF("top_center").translation()[2] == pytest.approx(0.90)
     assert load("pedestal").X_WF("top_center").translation()[2] == pytest.approx(0.60)
+    assert load("bin_stand").X_WF("top_center").translation()[2] == pytest.approx(0.40)
 
 
 def test_laundry_basket_is_open():

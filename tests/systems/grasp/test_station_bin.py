@@ -1,8 +1,8 @@
 """The GraspSelector on the bin-picking station's own camera render (empty basket).
 
 The basket (``models/scene/laundry_basket.sdf``: outer 0.55 × 0.40 × 0.30 m) stands on the
-table top (z = 0.75 m) at (0.70, 0), turned 90° about z, so its rim's outer corners are at
-x = 0.70 ± 0.20, y = ± 0.275, z = 1.05 m.
+bin stand (top at z = 0.40 m) at (0.48, 0), turned 90° about z, so its rim's outer corners
+are at x = 0.48 ± 0.20, y = ± 0.275, z = 0.70 m.
 """
 
 from pathlib import Path
@@ -21,7 +21,7 @@ from systems.grasp.types import STATUS_FLAT
 
 SCENARIOS = Path(__file__).resolve().parents[3] / "models" / "scenarios"
 RIM_CORNERS_W = np.array(
-    [[0.9, 0.275, 1.05], [0.5, 0.275, 1.05], [0.5, -0.275, 1.05], [0.9, -0.275, 1.05]]
+    [[0.68, 0.275, 0.70], [0.28, 0.275, 0.70], [0.28, -0.275, 0.70], [0.68, -0.275, 0.70]]
 )
 
 
