@@ -8,6 +8,7 @@ configuration), solved with Drake's default NLP solver (SNOPT or IPOPT).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,28 +60,57 @@ def solve_tool_ik(
     approach_W = np.asarray(approach_W, dtype=float).reshape(3)
     if not np.all(np.isfinite(p_WT)) or np.linalg.norm(approach_W) < 1e-9:
         raise ValueError(f"solve_tool_ik: bad target p_WT={p_WT}, approach_W={approach_W}")
+    tol = np.full(3, position_tolerance_m)
+
+    def constrain(ik: InverseKinematics) -> None:
+        ik.AddPositionConstraint(tool_frame, np.zeros(3), plant.world_frame(), p_WT - tol,
+                                 p_WT + tol)
+        if closing_axis_W is None:
+            ik.AddAngleBetweenVectorsConstraint(
+                tool_frame, np.array([0.0, 0.0, 1.0]), plant.world_frame(), approach_W, 0.0,
+                angle_tolerance_rad,
+            )
+        else:
+            R_WT = _tool_rotation(approach_W,
+                                  np.asarray(closing_axis_W, dtype=float).reshape(3),
+                                  tool_frame.CalcRotationMatrixInWorld(context).col(0))
+            ik.AddOrientationConstraint(tool_frame, RotationMatrix(), plant.world_frame(), R_WT,
+                                        angle_tolerance_rad)
+
+    return solve_arm_ik(plant, context, arm, constrain, restarts=restarts)
+
+
+def solve_arm_ik(
+    plant: MultibodyPlant,
+    context: Context,
+    arm: ModelInstanceIndex,
+    constrain: Callable[[InverseKinematics], None],
+    *,
+    q_seed: np.ndarray | None = None,
+    restarts: int = 12,
+    stop_at_seed_solution: bool = False,
+) -> ToolIkResult:
+    """Drake ``InverseKinematics`` for ``arm`` alone: ``constrain(ik)`` adds the task's
+    constraints; every other joint stays as in ``context`` (which is not changed); a cost
+    ‖q − q_seed‖² keeps the solution near the seed (``q_seed``, default ``arm``'s positions in
+    ``context``). ``restarts`` further seeds drawn uniformly within the joint limits (clipped
+    to ±π, a fixed random sequence) are tried, and the solution nearest the seed is returned:
+    a local solver alone often lands on a far branch or fails on a far target. With
+    ``stop_at_seed_solution`` the restarts are only tried when the seed itself fails.
+    """
     ik = InverseKinematics(plant, context, with_joint_limits=True)
     q_all = ik.q()
-    q0 = plant.GetPositions(context)
+    q0 = plant.GetPositions(context).copy()
+    if q_seed is not None:
+        plant.SetPositionsInArray(arm, np.asarray(q_seed, dtype=float), q0)
     prog = ik.get_mutable_prog()
     mask = np.zeros(plant.num_positions())
     plant.SetPositionsInArray(arm, np.ones(plant.num_positions(arm)), mask)
-    arm_positions = mask > 0.5
-    for i in np.flatnonzero(~arm_positions):
+    mine = mask > 0.5
+    for i in np.flatnonzero(~mine):
         prog.AddBoundingBoxConstraint(q0[i], q0[i], q_all[i])
-    tol = np.full(3, position_tolerance_m)
-    ik.AddPositionConstraint(tool_frame, np.zeros(3), plant.world_frame(), p_WT - tol, p_WT + tol)
-    if closing_axis_W is None:
-        ik.AddAngleBetweenVectorsConstraint(
-            tool_frame, np.array([0.0, 0.0, 1.0]), plant.world_frame(), approach_W, 0.0,
-            angle_tolerance_rad,
-        )
-    else:
-        R_WT = _tool_rotation(approach_W, np.asarray(closing_axis_W, dtype=float).reshape(3),
-                              tool_frame.CalcRotationMatrixInWorld(context).col(0))
-        ik.AddOrientationConstraint(tool_frame, RotationMatrix(), plant.world_frame(), R_WT,
-                                    angle_tolerance_rad)
-    idx = np.flatnonzero(arm_positions)
+    constrain(ik)
+    idx = np.flatnonzero(mine)
     prog.AddQuadraticErrorCost(np.eye(len(idx)), q0[idx], q_all[idx])
     rng = np.random.default_rng(0)
     lower = np.clip(plant.GetPositionLowerLimits(), -np.pi, np.pi)
@@ -97,6 +127,8 @@ def solve_tool_ik(
         q = result.GetSolution(q_all)
         if best is None or np.linalg.norm(q[idx] - q0[idx]) < np.linalg.norm(best[idx] - q0[idx]):
             best = q
+        if attempt == 0 and stop_at_seed_solution:
+            break
     if best is None:
         return ToolIkResult(None, False, f"IK failed from {restarts + 1} seeds ({reason})")
     return ToolIkResult(plant.GetPositionsFromArray(arm, best), True)
