@@ -70,7 +70,6 @@ def _rendered_bin(seed: int, width: int, height: int):
     """Depth/colour of a settled bin at the given sensor size (same field of view)."""
     scenario = _scenario(f"{{cameras: {{bin_camera: {{width: {width}, height: {height}}}}}}}")
     scenario = replace(scenario, random_seed=seed, garments=episode_garments(seed))
-    scenario.depth_noise = {CAMERA: replace(scenario.depth_noise[CAMERA])}
     builder = DiagramBuilder()
     station = builder.AddSystem(make_station(scenario))
     diagram = builder.Build()

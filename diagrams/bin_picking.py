@@ -157,10 +157,9 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
     seq_context = sequencer.GetMyContextFromRoot(context)
     simulator.Initialize()
     positions0 = station.GetOutputPort("cloth.positions").Eval(station_context).reshape(-1, 3)
-    status: PickStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     limit = episode_duration_s(sequencer.params)
     simulator.AdvanceTo(PERCEIVE_AT_S + 0.06)  # the selection has been made
-    status = sequencer.GetOutputPort("status").Eval(seq_context)
+    status: PickStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     if out_dir is not None:
         write_selection_pictures(station, station_context, selector,
                                  selector.GetMyContextFromRoot(context), status, out_dir)
@@ -294,20 +293,18 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     total = options.episodes * len(methods)
     show = options.progress and sys.stderr.isatty()
     bar = tqdm(total=total, desc="bin-picking", unit="pick", disable=not show)
-    first = True
     for k in range(options.episodes):
         seed = options.seed + k
         episode = replace(scenario, random_seed=seed,
                           garments=episode_garments(seed, options.garments))
-        for method in methods:
-            record = first  # the first pick of each method... only the very first: one replay
-            if record:
+        for j, method in enumerate(methods):
+            replay = k == 0 and j == 0  # replay.html shows the run's first pick
+            if replay:
                 start_recording(meshcat, live=options.meshcat)
-            outcome = run_episode(episode, method, meshcat=meshcat if record else None,
+            outcome = run_episode(episode, method, meshcat=meshcat if replay else None,
                                   out_dir=out.out_dir if k == 0 else None)
-            if record:
+            if replay:
                 out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
-                first = False
             outcomes.append(outcome)
             bar.update(1)
             bar.set_postfix({m: f"{s['successes']}/{s['attempts']}" for m, s in summarize(

@@ -182,7 +182,9 @@ def plan_pick(
             elif phase == "hold":
                 dt = max(params.hold_s, 1e-3)
             else:
-                dt = max(params.min_segment_s / (1 if k == 0 else 4),
+                # the first (joint-space) move takes at least min_segment_s; the short
+                # Cartesian steps after it a quarter of that
+                dt = max(params.min_segment_s if k == 0 else 0.25 * params.min_segment_s,
                          dq / params.joint_speed_rad_s, dp / params.tool_speed_m_s)
             if phase != "move_over" and dq > 0.5:
                 return PickPlanResult(None, f"{phase}: the arm would jump {dq:.2f} rad between "
