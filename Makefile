@@ -10,7 +10,7 @@ SYSTEM_PACKAGES := libusb-1.0-0 chromium
 .PHONY: demo test lint bench system-deps .venv clean
 
 demo: $(STAMP)
-	$(BIN)/laundry run washer-loading --out out/washer-loading
+	$(BIN)/laundry run washer-loading --garments 4 --out out/washer-loading
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

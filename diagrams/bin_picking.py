@@ -199,7 +199,8 @@ def write_selection_pictures(station: Diagram, station_context, selector: GraspS
     result: GraspResult = selector.GetOutputPort("grasp_candidates").Eval(selector_context)
     scale = 3
     pictures = {
-        "grasps": draw_grasps(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), result, status, scale),
+        "grasps": draw_grasps(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), result, status.candidate_rank,
+                              scale),
         "depth": depth_to_colormap(depth), "labels": label_to_colors(labels),
     }
     score = selector.GetOutputPort("entropy_map").Eval(selector_context).data[..., 0]
@@ -228,7 +229,7 @@ def _scalar_picture(values: np.ndarray) -> np.ndarray:
     return picture
 
 
-def draw_grasps(bgr: np.ndarray, result: GraspResult, status: PickStatus, scale: int
+def draw_grasps(bgr: np.ndarray, result: GraspResult, chosen_rank: int, scale: int
                 ) -> np.ndarray:
     """The ranked candidates on the colour image: a ring and rank number per grasp, a
     filled green dot on the one picked."""
@@ -237,7 +238,7 @@ def draw_grasps(bgr: np.ndarray, result: GraspResult, status: PickStatus, scale:
         if c.pixel_rc is None:
             continue
         r, col = (int(v * scale + scale // 2) for v in c.pixel_rc)
-        chosen = rank == status.candidate_rank
+        chosen = rank == chosen_rank
         color = (0, 255, 0) if chosen else (0, 200, 255)
         cv2.circle(picture, (col, r), 7 if chosen else 4, color, -1 if chosen else 2)
         cv2.putText(picture, str(rank), (col + 6, r - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.45,

@@ -1,126 +1,352 @@
-"""The washer-loading task diagram.
+"""The washer-loading task diagram (``washing_machine_loading_mgac.md``), the main job.
 
-Today: the station and a scripted reach — the arm moves its gripper from the home pose to a
-pre-entry point on the drum axis, into the drum and back out, with the gripper open. The
-targets come from the washer model's ``drum_opening_center`` frame and the joint positions
-from Drake's inverse kinematics (:mod:`systems.planning.tool_ik`); no perception yet.
+``station (overhead_camera) → GraspSelector(method) ┐
+station (drum_camera) → DrumInspector ─────────────┼→ LoadingSequencer → station (arm, gripper)
+station (floor_camera) → FloorInspector ───────────┘``
+
+Each episode drops ``--garments G`` garments (drawn from ``GARMENT_POOL`` with the episode's
+seed) into the basket; the sequencer loads them one by one — pick, carry over the basket,
+pre-entry on the drum axis from the tag, entry, push, release, retreat — inspects the drum
+and the floor after each load and corrects (`systems.planning.loading_sequencer`).
+
+**Scoring** (from the simulation's ground truth, never seen by the algorithms): at the end,
+each garment is *in the drum* (every particle inside the drum's cylinder), *partly out*
+(some inside), *on the floor* (any particle on the floor, none inside), *in the basket*
+(most particles inside the basket's box) or elsewhere.
 """
 
 from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 
+import cv2
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
+from pydrake.systems.primitives import ConstantVectorSource
+from tqdm import tqdm
 
+from diagrams.bin_picking import basket_pick_params, draw_grasps
 from diagrams.camera_pictures import write_camera_pictures
 from diagrams.replay import make_meshcat, save_replay, start_recording
-from diagrams.runner import RunOutputs, make_simulator, simulate, wait_for_meshcat_viewer
+from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
-from stations.scenario import Scenario
-from stations.station import make_station, station_plant
-from systems.planning.tool_ik import solve_tool_ik
+from diagrams.washer_inspection import washer_floor_roi
+from stations.cameras import camera_info
+from stations.planning_model import make_planning_model
+from stations.scenario import GarmentConfig, Scenario
+from stations.station import make_station
+from systems.grasp import GraspSelector
+from systems.grasp.types import GraspResult
+from systems.inspection import DrumInspector, FloorInspector
+from systems.planning.load_plan import LoadPlanner
+from systems.planning.loading_sequencer import OUTCOMES, LoadingParams, LoadingSequencer
+from systems.planning.pick_plan import PickParams
 
-PRE_ENTRY_DISTANCE_M = 0.15  # in front of the door, on the drum axis
-ENTRY_DEPTH_M = 0.10  # past the door plane, inside the drum
-OPEN_WIDTH_M = 0.08
+BASKET_CAMERA, DRUM_CAMERA, FLOOR_CAMERA = "overhead_camera", "drum_camera", "floor_camera"
+GARMENT_POOL = ("towel", "hand_towel", "t_shirt", "polo", "skirt")
+MAX_GARMENTS = 8
+DEFAULT_METHOD = "entropy"
 GRIP_FORCE_LIMIT_N = 40.0
+FINGER_CLEARANCE_M = 0.008  # fingertips stay this far above the floor they grasp from
+POLL_S = 0.25
+
+
+def episode_garments(seed: int, count: int) -> list[GarmentConfig]:
+    """``count`` garment kinds drawn from the pool with ``seed``."""
+    if not 1 <= count <= MAX_GARMENTS:
+        raise ValueError(f"--garments {count}: the basket takes 1 to {MAX_GARMENTS} garments")
+    rng = np.random.default_rng(seed)
+    return [GarmentConfig(kind=str(k), placement="basket")
+            for k in rng.choice(GARMENT_POOL, size=count, replace=True)]
+
+
+def loading_params(scenario: Scenario) -> LoadingParams:
+    """The picks: from the basket (clear of its rim and floor) and from the floor (the
+    fingertips just above it); both approach from 10 cm above the grasp point."""
+    basket = basket_pick_params(scenario)
+    floor = replace(PickParams(), min_tcp_z_m=FINGER_CLEARANCE_M
+                    + PickParams().tcp_above_fingertips_m, hold_s=0.0,
+                    cartesian_step_m=0.015)
+    return LoadingParams(basket_pick=basket, floor_pick=floor)
 
 
 @dataclass(frozen=True)
-class ScriptedReach:
-    """Joint-space knots of the reach and their times."""
+class Washer:
+    """Ground-truth volumes for scoring: the drum (opening frame, radius, depth), the
+    basket's inner box."""
 
-    times_s: np.ndarray
-    q_knots: np.ndarray  # (num_knots, num_arm_joints)
+    X_WO: np.ndarray  # 4 x 4 drum-opening frame (+x out of the washer)
+    drum_radius_m: float
+    drum_depth_m: float
+    basket_lo: np.ndarray
+    basket_hi: np.ndarray
 
-    def trajectory(self) -> PiecewisePolynomial:
-        return PiecewisePolynomial.CubicShapePreserving(self.times_s, self.q_knots.T, True)
+    @staticmethod
+    def from_scenario(scenario: Scenario) -> Washer:
+        model = make_planning_model(scenario)
+        plant = model.plant()
+        context = plant.CreateDefaultContext()
+
+        def frame(name: str, model_name: str):
+            return plant.GetFrameByName(name, plant.GetModelInstanceByName(model_name)
+                                        ).CalcPoseInWorld(context)
+
+        X_WO, X_WD = frame("drum_opening_center", "washer"), frame("drum_center", "washer")
+        depth = 2 * float(np.linalg.norm(X_WD.translation() - X_WO.translation()))
+        lo = frame("rim_inner_min", "basket").translation()
+        hi = frame("rim_inner_max", "basket").translation()
+        floor = frame("inner_floor_center", "basket").translation()
+        return Washer(X_WO.GetAsMatrix4(), 0.25, depth, np.array([lo[0], lo[1], floor[2]]),
+                      np.array([hi[0], hi[1], hi[2] + 0.15]))
+
+    def classify(self, positions: np.ndarray, garment_id: np.ndarray) -> list[str]:
+        """Per garment: ``in_drum``, ``partly_out``, ``on_floor``, ``in_basket`` or
+        ``elsewhere``."""
+        X_OW = np.linalg.inv(self.X_WO)
+        p_O = positions @ X_OW[:3, :3].T + X_OW[:3, 3]
+        inside = ((p_O[:, 0] < 0) & (p_O[:, 0] > -self.drum_depth_m - 0.02)
+                  & (np.hypot(p_O[:, 1], p_O[:, 2]) < self.drum_radius_m + 0.02))
+        in_box = np.all((positions >= self.basket_lo) & (positions <= self.basket_hi), axis=1)
+        on_floor = positions[:, 2] < 0.03
+        labels = []
+        for g in range(int(garment_id.max()) + 1 if len(garment_id) else 0):
+            m = garment_id == g
+            if inside[m].all():
+                labels.append("in_drum")
+            elif inside[m].any():
+                labels.append("partly_out")
+            elif on_floor[m].any():
+                labels.append("on_floor")
+            elif in_box[m].mean() > 0.5:
+                labels.append("in_basket")
+            else:
+                labels.append("elsewhere")
+        return labels
 
 
-def plan_scripted_reach(station: Diagram, duration_s: float) -> ScriptedReach:
-    """Home → pre-entry → inside the drum → pre-entry → home, spread over ``duration_s``."""
-    plant = station_plant(station)
-    context = plant.CreateDefaultContext()
-    arm = plant.GetModelInstanceByName("arm")
-    tcp = plant.GetFrameByName("grasp_center", plant.GetModelInstanceByName("gripper"))
-    X_WO = plant.CalcRelativeTransform(
-        context, plant.world_frame(),
-        plant.GetFrameByName("drum_opening_center", plant.GetModelInstanceByName("washer")),
-    )
-    axis_out = X_WO.rotation().col(0)  # +x of the opening frame points out of the washer
-    q_home = plant.GetPositions(context, arm)
-    knots = [q_home]
-    for p_WT in (
-        X_WO.translation() + PRE_ENTRY_DISTANCE_M * axis_out,
-        X_WO.translation() - ENTRY_DEPTH_M * axis_out,
-    ):
-        plant.SetPositions(context, arm, knots[-1])
-        result = solve_tool_ik(plant, context, arm, tcp, p_WT, -axis_out)
-        if not result.success:
-            raise RuntimeError(f"scripted reach: no IK solution for {p_WT}: {result.reason}")
-        knots.append(result.q)
-    knots += [knots[1], q_home]
-    fractions = np.array([0.0, 0.3, 0.5, 0.7, 1.0])
-    return ScriptedReach(fractions * duration_s, np.array(knots))
-
-
-def build_washer_loading(
-    scenario: Scenario, meshcat: Meshcat | None = None
-) -> tuple[Diagram, Diagram, ScriptedReach]:
-    """The task diagram (station + reach trajectory + open gripper), the station, the plan."""
+def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
+                         meshcat: Meshcat | None = None) -> tuple[Diagram, dict]:
+    """The task diagram and its systems by name (station, grasp_selector, drum_inspector,
+    floor_inspector, sequencer)."""
+    for cam in (BASKET_CAMERA, DRUM_CAMERA, FLOOR_CAMERA):
+        if cam not in scenario.cameras:
+            raise ValueError(f"washer-loading needs a camera named '{cam}' in the scenario")
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
-    reach = plan_scripted_reach(station, scenario.simulation_duration)
-    q_source = builder.AddNamedSystem("reach", TrajectorySource(reach.trajectory()))
-    builder.Connect(q_source.get_output_port(), station.GetInputPort("arm.position"))
-    width = builder.AddNamedSystem("gripper_width", ConstantVectorSource([OPEN_WIDTH_M]))
-    builder.Connect(width.get_output_port(), station.GetInputPort("gripper.position"))
-    force = builder.AddNamedSystem("gripper_force", ConstantVectorSource([GRIP_FORCE_LIMIT_N]))
+    selector = builder.AddNamedSystem("grasp_selector", GraspSelector(
+        camera_info(scenario.cameras[BASKET_CAMERA]), method))
+    for port in ("rgb_image", "depth_image"):
+        builder.Connect(station.GetOutputPort(f"{BASKET_CAMERA}.{port}"),
+                        selector.GetInputPort(port))
+    builder.Connect(station.GetOutputPort(f"{BASKET_CAMERA}.body_pose_in_world"),
+                    selector.GetInputPort("X_WC"))
+    drum = builder.AddNamedSystem("drum_inspector", DrumInspector(
+        camera_info(scenario.cameras[DRUM_CAMERA])))
+    floor = builder.AddNamedSystem("floor_inspector", FloorInspector(
+        camera_info(scenario.cameras[FLOOR_CAMERA]),
+        roi=washer_floor_roi(make_planning_model(scenario).plant(), scenario)))
+    for inspector, cam in ((drum, DRUM_CAMERA), (floor, FLOOR_CAMERA)):
+        builder.Connect(station.GetOutputPort(f"{cam}.rgb_image"),
+                        inspector.GetInputPort("rgb_image"))
+        builder.Connect(station.GetOutputPort(f"{cam}.body_pose_in_world"),
+                        inspector.GetInputPort("X_WC"))
+    planner = LoadPlanner(make_planning_model(scenario))
+    q_inspect = planner.plant.GetPositions(planner.plant.CreateDefaultContext(), planner.arm)
+    sequencer = builder.AddNamedSystem("loading_sequencer", LoadingSequencer(
+        planner, q_inspect, loading_params(scenario)))
+    builder.Connect(selector.GetOutputPort("grasp_candidates"),
+                    sequencer.GetInputPort("grasp_candidates"))
+    builder.Connect(drum.GetOutputPort("drum_report"), sequencer.GetInputPort("drum_report"))
+    builder.Connect(floor.GetOutputPort("floor_report"), sequencer.GetInputPort("floor_report"))
+    builder.Connect(station.GetOutputPort("arm.state_estimated"),
+                    sequencer.GetInputPort("arm_state"))
+    builder.Connect(sequencer.GetOutputPort("arm_position"), station.GetInputPort("arm.position"))
+    builder.Connect(sequencer.GetOutputPort("gripper_position"),
+                    station.GetInputPort("gripper.position"))
+    force = builder.AddNamedSystem("grip_force", ConstantVectorSource([GRIP_FORCE_LIMIT_N]))
     builder.Connect(force.get_output_port(), station.GetInputPort("gripper.force_limit"))
     diagram = builder.Build()
     diagram.set_name("washer_loading")
-    return diagram, station, reach
+    return diagram, {"station": station, "grasp_selector": selector, "drum_inspector": drum,
+                     "floor_inspector": floor, "sequencer": sequencer}
+
+
+def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
+                meshcat: Meshcat | None = None, out_dir: Path | None = None,
+                progress: bool = False) -> dict:
+    """Builds and simulates one episode until the sequencer is done or the scenario's
+    ``simulation_duration`` has passed; returns its metrics, and with ``out_dir`` writes its
+    pictures."""
+    wall_start = time.perf_counter()
+    diagram, systems = build_washer_loading(scenario, method, meshcat)
+    station, sequencer = systems["station"], systems["sequencer"]
+    simulator = make_simulator(diagram, scenario)
+    context = simulator.get_mutable_context()
+    seq_context = sequencer.GetMyContextFromRoot(context)
+    station_context = station.GetMyContextFromRoot(context)
+    simulator.Initialize()
+    garments = sum(g.count for g in scenario.garments)
+    limit = scenario.simulation_duration
+    pictures: list[Path] = []
+    seen_attempts = 0
+    status = sequencer.GetOutputPort("status").Eval(seq_context)
+    bar = tqdm(total=round(limit), desc="washer-loading", unit="sim s",
+               disable=not (progress and sys.stderr.isatty()))
+    while status.mode != "done" and context.get_time() < limit:
+        simulator.AdvanceTo(context.get_time() + POLL_S)
+        bar.update(POLL_S)
+        status = sequencer.GetOutputPort("status").Eval(seq_context)
+        if out_dir is not None and len(status.attempts) > seen_attempts:
+            seen_attempts = len(status.attempts)
+            pictures += write_grasp_picture(systems, context, status, out_dir, seen_attempts)
+    bar.close()
+    truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
+    labels = Washer.from_scenario(scenario).classify(truth.positions, truth.garment_id) \
+        if garments else []
+    if out_dir is not None:
+        pictures += write_inspection_pictures(sequencer.reports(seq_context), out_dir)
+        pictures += write_camera_pictures(station, station_context, out_dir)
+    attempts = status.attempts
+    outcome = {k: sum(a.outcome == k for a in attempts) for k in OUTCOMES}
+    sim_time = context.get_time()
+    wall = time.perf_counter() - wall_start
+    return {
+        "seed": scenario.random_seed,
+        "garments": garments,
+        "garment_kinds": [g.kind for g in scenario.garments for _ in range(g.count)],
+        "attempts": len(attempts),
+        **outcome,
+        "recoveries": sum(len(a.corrections) for a in attempts),
+        "recoveries_executed": sum(c.executed for a in attempts for c in a.corrections),
+        "garments_in_drum": labels.count("in_drum"),
+        "garments_partly_out": labels.count("partly_out"),
+        "garments_on_floor": labels.count("on_floor"),
+        "garments_left": labels.count("in_basket"),
+        "garments_elsewhere": labels.count("elsewhere"),
+        "all_loaded": garments > 0 and labels.count("in_drum") == garments,
+        "garment_states": labels,
+        "attempt_log": [attempt_record(a) for a in attempts],
+        "end_reason": status.reason or f"time bound {limit:.0f} s reached",
+        "mean_selection_time_s": round(float(np.mean(status.selection_time_s)), 4)
+        if status.selection_time_s else None,
+        "mean_plan_time_s": round(float(np.mean(status.plan_time_s)), 4)
+        if status.plan_time_s else None,
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(wall, 3),
+        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else None,
+        "pictures": [p.name for p in pictures],
+    }
+
+
+def attempt_record(attempt) -> dict:
+    return {
+        "index": attempt.index, "outcome": attempt.outcome,
+        "start_time_s": round(attempt.start_time_s, 3),
+        "end_time_s": round(attempt.end_time_s, 3) if np.isfinite(attempt.end_time_s) else None,
+        "candidate_rank": attempt.candidate_rank,
+        "grasp_m": [round(v, 4) for v in attempt.grasp_W],
+        "corrections": [{"kind": c.kind, "executed": c.executed,
+                         "time_s": round(c.start_time_s, 3), "reason": c.reason}
+                        for c in attempt.corrections],
+    }
+
+
+def write_grasp_picture(systems: dict, context, status, out_dir: Path, k: int) -> list[Path]:
+    """``attempt{k}_grasp.png``: the basket camera's colour image with the ranked grasps."""
+    station, selector = systems["station"], systems["grasp_selector"]
+    station_context = station.GetMyContextFromRoot(context)
+    rgb = station.GetOutputPort(f"{BASKET_CAMERA}.rgb_image").Eval(station_context).data[..., :3]
+    result: GraspResult = selector.GetOutputPort("grasp_candidates").Eval(
+        selector.GetMyContextFromRoot(context))
+    picture = draw_grasps(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), result,
+                          status.attempts[-1].candidate_rank, 2)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"attempt{k}_grasp.png"
+    cv2.imwrite(str(path), picture)
+    return [path]
+
+
+def write_inspection_pictures(reports, out_dir: Path) -> list[Path]:
+    """Per inspection ``inspection{i}_drum.png`` (log-polar ROI of the image and of the
+    reference, the difference, the mask) or ``inspection{i}_floor.png`` (hue, value and
+    combined differences, the component)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for i, (t, kind, report) in enumerate(reports):
+        images = report.images
+        if images is None:
+            continue
+        if kind == "drum":
+            tiles = [images.log_polar, images.log_polar_reference, images.difference,
+                     images.mask]
+        else:
+            tiles = [images.hue_difference, images.value_difference, images.difference,
+                     images.component]
+        tiles = [cv2.cvtColor(np.asarray(x), cv2.COLOR_GRAY2BGR) if np.asarray(x).ndim == 2
+                 else cv2.cvtColor(np.asarray(x)[..., :3], cv2.COLOR_RGB2BGR) for x in tiles]
+        h = max(x.shape[0] for x in tiles)
+        tiles = [cv2.resize(x, (int(x.shape[1] * h / x.shape[0]), h)) for x in tiles]
+        sheet = np.hstack(tiles).astype(np.uint8)
+        found = report.item_outside if kind == "drum" else report.item_fallen
+        label = f"t={t:.1f}s {kind}: {report.status} " + ("ITEM" if found else "clear")
+        cv2.putText(sheet, label, (8, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 255), 2,
+                    cv2.LINE_AA)
+        path = out_dir / f"inspection{i:02d}_{kind}.png"
+        cv2.imwrite(str(path), sheet)
+        written.append(path)
+    return written
+
+
+def summarize(episodes: list[dict]) -> dict:
+    """Totals over episodes: attempts, outcomes, recoveries, garments, loaded episodes."""
+    keys = ("garments", "attempts", *OUTCOMES, "recoveries", "recoveries_executed",
+            "garments_in_drum", "garments_partly_out", "garments_on_floor", "garments_left",
+            "garments_elsewhere")
+    total = {k: sum(e[k] for e in episodes) for k in keys}
+    total["all_loaded"] = all(e["all_loaded"] for e in episodes) if episodes else False
+    total["episodes_all_loaded"] = sum(e["all_loaded"] for e in episodes)
+    first = total["attempts"]
+    total["complete_rate"] = round(total["complete"] / first, 4) if first else None
+    return total
 
 
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
-    """``laundry run washer-loading``: the scripted reach, its replay and camera pictures."""
-    if options.episodes != 1:
-        raise ValueError(f"--episodes {options.episodes}: washer-loading runs one episode")
-    if options.garments is not None:
-        raise ValueError("--garments: the scripted reach takes the scenario's garments")
-    meshcat = make_meshcat()
+    """``laundry run washer-loading [--garments G] [--episodes K] [--seed N] [--method M]``."""
+    method = options.option("method") or DEFAULT_METHOD
+    meshcat = make_meshcat(camera_W=(-0.9, -1.3, 1.9), target_W=(0.35, 0.2, 0.5))
     if options.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
-    build_start = time.perf_counter()
-    diagram, station, _ = build_washer_loading(scenario, meshcat)
-    build_s = time.perf_counter() - build_start
-    simulator = make_simulator(diagram, scenario)
-    if options.meshcat:
-        simulator.set_target_realtime_rate(1.0)
-    start_recording(meshcat, live=options.meshcat)
-    timing = simulate(simulator, scenario.simulation_duration, progress=options.progress,
-                      label=options.task)
-    out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
-    station_context = station.GetMyContextFromRoot(simulator.get_context())
-    out.files += write_camera_pictures(station, station_context, out.out_dir)
-    garments = sum(g.count for g in scenario.garments)
+    episodes = []
+    for k in range(options.episodes):
+        seed = options.seed + k
+        episode = replace(scenario, random_seed=seed)
+        if options.garments is not None:  # else the scenario's own garments, re-dropped
+            episode = replace(episode, garments=episode_garments(seed, options.garments))
+        first = k == 0
+        if first:
+            start_recording(meshcat, live=options.meshcat)
+        episodes.append(run_episode(episode, method, meshcat=meshcat if first else None,
+                                    out_dir=out.out_dir if first else None,
+                                    progress=options.progress))
+        if first:
+            out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
+        if options.progress:
+            e = episodes[-1]
+            print(f"episode {k}: {e['garments_in_drum']}/{e['garments']} in the drum, "
+                  f"{e['attempts']} attempts, {e['wall_time_s']:.0f} s", file=sys.stderr)
     wait_for_meshcat_viewer(meshcat, options.meshcat)
+    sim_time = sum(e["sim_time_s"] for e in episodes)
+    wall_time = sum(e["wall_time_s"] for e in episodes)
     return {
-        **timing.as_metrics(),
-        "build_time_s": round(build_s, 4),
-        "mode": "scripted_reach",
-        "garments": garments,  # the scripted reach loads none of them
-        "attempts": 0,
-        "complete": 0,
-        "partial": 0,
-        "fell": 0,
-        "recoveries": 0,
-        "garments_left": garments,
-        "all_loaded": garments == 0,
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(wall_time, 3),
+        "real_time_factor": round(sim_time / wall_time, 4) if wall_time > 0 else None,
+        "method": method,
+        "episodes_run": len(episodes),
+        **summarize(episodes),
+        "episodes": episodes,
     }

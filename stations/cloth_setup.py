@@ -6,12 +6,18 @@
 * ``basket``: dropped into the laundry basket and settled (``drop_into_basket``);
 * ``table``: laid flat on the table with ``folds`` folds (``lay_flat``);
 * ``board``: flat on the ironing board with ``wrinkles`` ridges (``wrinkled_on_board``);
-* ``hanging``: held by one corner in the closed ``gripper`` (``hang_by_corner``).
+* ``hanging``: held by one corner in the closed ``gripper`` (``hang_by_corner``);
+* ``drum``: dropped inside the washer's drum and settled (``drop_into_drum``);
+* ``door_rim``: hanging over the door's lower lip, part inside the drum and part down the
+  front face (``hang_over_door_rim``);
+* ``floor``: dropped on the floor in front of the washer and settled (``drop_on_floor``).
 
 Everything the cloth touches or is held by is read from the plant and scene graph: the
 colliders from the proximity geometry, the basket opening from the basket's ``rim_inner_*``
 frames, surfaces from ``top_center`` frames, gripper pads from the fingers' ``*pad*`` boxes
-and the cloth grasp frame from each gripper's ``pinch`` frame.
+and the cloth grasp frame from each gripper's ``pinch`` frame; the washer's opening and drum
+from its ``drum_opening_center`` and ``drum_center`` frames, and the floor's height from the
+``floor`` model's body frame (its top face).
 """
 
 from __future__ import annotations
@@ -41,6 +47,17 @@ from systems.cloth.scenes import (
     lay_flat,
     wrinkled_on_board,
 )
+from systems.cloth.washer_scenes import (
+    WasherOpening,
+    drop_into_drum,
+    drop_on_floor,
+    hang_over_door_rim,
+)
+
+# Where a fallen garment lands (placement ``floor``): this far in front of the washer's front
+# face (along the drum axis, m), and this far to either side of the axis at most.
+FLOOR_DISTANCE_M = (0.15, 0.25)
+FLOOR_SIDEWAYS_M = 0.12
 
 
 @dataclass(frozen=True)
@@ -174,6 +191,8 @@ def _generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Collid
         return wrinkled_on_board(specs[0], X_WB.translation()[2], X_WB.translation()[:2],
                                  first.wrinkles, seed=seed, yaw_rad=yaw, colliders=colliders,
                                  X_WS=X_WS)
+    if first.placement in ("drum", "door_rim", "floor"):
+        return _washer_scene(first.placement, specs[0], plant, context, colliders, X_WS, seed)
     names = [g.name for g in grippers]
     if first.gripper not in names:
         raise ValueError(f"garments[0].gripper: '{first.gripper}' is not a gripper of the "
@@ -184,6 +203,29 @@ def _generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Collid
                            gripper=grippers[k].geometry)
     return Scene(scene.model, scene.state, scene.params, scene.ground_truth,
                  tuple(_with_frame(p, k) for p in scene.pinches))
+
+
+def washer_opening(plant: MultibodyPlant, context) -> WasherOpening:
+    """The ``washer`` model's opening and drum from its ``drum_opening_center`` and
+    ``drum_center`` frames."""
+    return WasherOpening(
+        X_WO=_frame_pose(plant, context, "washer", "drum_opening_center").GetAsMatrix4(),
+        p_WD=_frame_pose(plant, context, "washer", "drum_center").translation())
+
+
+def _washer_scene(placement: str, spec: GarmentSpec, plant: MultibodyPlant, context,
+                  colliders: Colliders, X_WS: np.ndarray, seed: int) -> Scene:
+    washer = washer_opening(plant, context)
+    if placement == "drum":
+        return drop_into_drum(spec, colliders, X_WS, washer, seed=seed)
+    if placement == "door_rim":
+        return hang_over_door_rim(spec, colliders, X_WS, washer, seed=seed)
+    floor_z = _frame_pose(plant, context, "floor", "floor").translation()[2]
+    rng = np.random.default_rng([seed, 7])  # its own stream: the scene's draws stay as they are
+    ahead = rng.uniform(*FLOOR_DISTANCE_M)
+    sideways = rng.uniform(-FLOOR_SIDEWAYS_M, FLOOR_SIDEWAYS_M)
+    centre = washer.to_W(np.array([[ahead, sideways, 0.0]]))[0]
+    return drop_on_floor(spec, colliders, X_WS, floor_z, centre[:2], seed=seed, spread_m=0.0)
 
 
 def _with_frame(pinch, frame: int):

@@ -55,7 +55,7 @@ class DepthNoiseConfig:
     enabled: bool = True
 
 
-PLACEMENTS = ("basket", "table", "board", "hanging")
+PLACEMENTS = ("basket", "table", "board", "hanging", "drum", "door_rim", "floor")
 
 
 @dc.dataclass
@@ -63,8 +63,12 @@ class GarmentConfig:
     """Garments of the scenario's cloth scene (see ``stations.cloth_setup``).
 
     ``kind`` names a garment of ``systems.cloth.garments.GARMENTS``; ``placement`` is one of
-    ``PLACEMENTS``; ``folds`` (table, 0–2), ``wrinkles`` (board) and ``gripper`` (hanging:
-    the gripper holding it by a corner) apply to their placement only.
+    ``PLACEMENTS``: ``basket``, ``table``, ``board``, ``hanging`` (held by a gripper's
+    corner), or around the washer (one garment, the outcomes of a loading attempt for the
+    inspections): ``drum`` (fully inside the drum), ``door_rim`` (hanging over the door's
+    lower lip, part inside and part outside) and ``floor`` (fallen on the floor in front of
+    the washer). ``folds`` (table, 0–2), ``wrinkles`` (board) and ``gripper`` (hanging: the
+    gripper holding it by a corner) apply to their placement only.
     """
 
     kind: str = "towel"

@@ -1,5 +1,5 @@
 # Washer loading (Shehawy et al., washing_machine_loading_mgac.md): one cobot with a wide
-# parallel gripper on a pedestal, a laundry basket on a table to its left, a front-loading
+# parallel gripper on a pedestal, a laundry basket on a low table to its left, a front-loading
 # washer in front of it, an RGB-D camera over the basket and two 2D webcams, one on the drum
 # opening and one on the floor in front of the washer.
 #
@@ -46,7 +46,7 @@ _pieces:
     renderer_name: vtk
 
 default: &default
-  simulation_duration: 6.0
+  simulation_duration: 400.0  # the episode's bound; it ends when the basket is empty
   plant_config:
     time_step: 0.002
     contact_model: point
@@ -65,13 +65,15 @@ default: &default
         parent: world
         child: washer::__model__
         X_PC: {translation: [0.85, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 180]}}
-    - add_model: {name: table, file: package://laundry_station/scene/table.sdf}
+    # The basket on a low table (0.40 m) to the arm's left: a top-down grasp reaches all of
+    # it (on the 0.75 m table it would be beyond the 0.9 m arm's top-down reach).
+    - add_model: {name: stand, file: package://laundry_station/scene/bin_stand.sdf}
     - add_weld:
         parent: world
-        child: table::__model__
-        X_PC: {translation: [0.0, 0.75, 0.0]}
+        child: stand::__model__
+        X_PC: {translation: [0.0, 0.48, 0.0]}
     - add_model: {name: basket, file: package://laundry_station/scene/laundry_basket.sdf}
-    - add_weld: {parent: table::top_center, child: basket::__model__}
+    - add_weld: {parent: stand::top_center, child: basket::__model__}
     # An arm never collides with itself or the tool it carries.
     - add_collision_filter_group:
         name: arm_and_gripper
@@ -95,7 +97,7 @@ default: &default
       renderer_name: vtk
       X_PB:
         base_frame: world
-        translation: [0.0, 0.75, 1.85]
+        translation: [0.0, 0.48, 1.45]
         rotation: !Rpy {deg: [180, 0, 90]}
     drum_camera:
       <<: *webcam
@@ -125,3 +127,32 @@ ideal_depth:
   <<: *default
   depth_noise:
     overhead_camera: {sensor: kinect_v2, enabled: false}
+
+# Rendered scenes with known truth for the drum and floor inspections (§2.2, §2.3), one per
+# outcome of a loading attempt: the garment fully inside the drum, hanging over the door's
+# lower lip, fallen on the floor in front of the washer, and nothing at the washer (the
+# garment still in the basket). `random_seed` varies the garment's pose. The truth's label
+# images are switched on by `diagrams.washer_inspection` with a --scenario-text override.
+inspect_drum_inside:
+  <<: *default
+  simulation_duration: 0.2
+  garments:
+    - {kind: towel, placement: drum}
+
+inspect_door_rim:
+  <<: *default
+  simulation_duration: 0.2
+  garments:
+    - {kind: towel, placement: door_rim}
+
+inspect_floor:
+  <<: *default
+  simulation_duration: 0.2
+  garments:
+    - {kind: towel, placement: floor}
+
+inspect_empty:
+  <<: *default
+  simulation_duration: 0.2
+  garments:
+    - {kind: towel, placement: basket}

@@ -572,7 +572,8 @@ def washer() -> Model:
             f"ring{k:02d}", Box(t, RING_R_OUT - DOOR_R, ring_tangential),
             X((xf, r_mid * math.cos(th), DOOR_Z + r_mid * math.sin(th)), (th, 0, 0)),
             CABINET_WHITE, friction=METAL))
-    # Door seal: a visual grey ring on the front face around the opening.
+    # Door seal: a grey gasket ring standing 4 mm proud of the front face around the opening.
+    # It collides (cloth hanging over the lip lies on it, not inside it), but adds no mass.
     seal_out = DOOR_R + 0.035
     for k in range(N_SEGMENTS):
         th = k * step - math.pi / 2
@@ -581,7 +582,7 @@ def washer() -> Model:
             f"seal{k:02d}", Box(0.004, seal_out - DOOR_R,
                                 2 * seal_out * math.tan(math.pi / N_SEGMENTS) + 0.001),
             X((hd + 0.002, rm * math.cos(th), DOOR_Z + rm * math.sin(th)), (th, 0, 0)),
-            seal, collision=False, massive=False))
+            seal, friction=RUBBER, massive=False))
     # Drum: staves tangent to the drum cylinder (inner faces at DRUM_R), and a back disk.
     r_stave = DRUM_R + DRUM_WALL / 2
     stave_w = 2 * (DRUM_R + DRUM_WALL) * math.tan(math.pi / N_SEGMENTS) + 0.001

@@ -9,5 +9,6 @@ Pure numpy/numba, no pydrake: a LeafSystem wraps it and feeds it the scene graph
 * `colliders`, `sdf`: rigid collision shapes; `self_collision`: the spatial hash;
 * `kernels`: the compiled substep loop; `solver`: `step`, one station step;
 * `grasp`: pinching with a parallel gripper, slip; `ironing`: pressing and heat-setting;
-* `folding`, `wrinkles`, `scenes`: scene generators with ground truth.
+* `folding`, `wrinkles`, `scenes`: scene generators with ground truth; `washer_scenes`: a
+  garment inside the washer's drum, over its door rim or on the floor (for the inspections).
 """

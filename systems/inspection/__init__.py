@@ -7,7 +7,8 @@
   item, in 3D on the door plane (:mod:`systems.inspection.drum`);
 * :func:`inspect_floor` / :class:`FloorInspector` — has an item fallen on the floor? HSV
   hue/value difference to the empty-floor reference, closing, largest connected component,
-  a grasp point on the floor plane (:mod:`systems.inspection.floor`);
+  a grasp point on the floor plane (:mod:`systems.inspection.floor`), on the floor area in
+  front of the washer (:func:`floor_in_front_of_washer`, :func:`floor_roi`);
 * :mod:`systems.inspection.apriltag` — tag36h11 detection and pose (OpenCV ArUco).
 
 Every inspection returns a frozen report (:class:`DrumReport`, :class:`FloorReport`) — or
@@ -18,6 +19,7 @@ the explicit empty one with its ``status`` and ``reason`` (``tag_not_found``,
 from systems.inspection.apriltag import TagParams, detect_tags, estimate_tag_pose
 from systems.inspection.drum import DrumGeometry, DrumParams, drum_pose_from_tag, inspect_drum
 from systems.inspection.floor import FloorParams, hsv_difference, inspect_floor
+from systems.inspection.floor_roi import floor_in_front_of_washer, floor_roi
 from systems.inspection.inspector_systems import DrumInspector, FloorInspector
 from systems.inspection.types import (
     SOURCE_HOUGH,
@@ -58,6 +60,8 @@ __all__ = [
     "detect_tags",
     "drum_pose_from_tag",
     "estimate_tag_pose",
+    "floor_in_front_of_washer",
+    "floor_roi",
     "hsv_difference",
     "inspect_drum",
     "inspect_floor",

@@ -18,7 +18,12 @@ The pipeline of §2.2, on a 2D camera that sees the washer's front and its top-p
    detected, we place a fiduciary marker ... at a known position relative to the drum
    center"); a circle with no acceptable candidate falls back to the model's (its
    ``source`` says which).
-3. **ROI and log-polar.** The ROI is the annulus between the two circles. The image is
+3. **ROI and log-polar.** The ROI is the annulus between the two circles, and (ours) a strip
+   of the front face ``roi_beyond_outer_m`` wide just outside the outer circle. §2.2's
+   annulus is a white surface ("the contrast against the white surface"); the bundled
+   washer's annulus is its mid-grey gasket, against which a mid-grey garment shows no
+   difference at all. A garment hanging over the rim also covers the face below the gasket,
+   which is white, so no garment matches both. The image is
    resampled in log-polar coordinates about the drum centre, ρ = log √((x−x_c)² + (y−y_c)²),
    θ = atan((y−y_c)/(x−x_c)) (§2.2's two equations), with (x, y) on the door plane, so that
    the annulus becomes a rectangular band of columns.
@@ -127,7 +132,10 @@ class DrumParams:
     n_rho: int = 160  # log-polar columns, ρ = log r (ours)
     r_min_frac: float = 0.5  # log-polar r_min, × inner radius (ours)
     r_max_frac: float = 1.4  # log-polar r_max, × outer radius (ours)
-    roi_margin_m: float = 0.002  # ROI annulus shrunk by this at both circles (ours)
+    roi_margin_m: float = 0.005  # ROI starts this far outside the inner circle (ours: the
+    # gasket stands proud of the door plane, so at its inner edge an oblique camera sees
+    # past it into the drum)
+    roi_beyond_outer_m: float = 0.03  # ROI ends this far outside the outer circle (ours)
     min_item_area_frac: float = 0.005  # changed share of the annulus that is an item (ours)
 
     def __post_init__(self) -> None:
@@ -147,6 +155,17 @@ class DrumParams:
         if self.r_min_frac * self.geometry.inner_radius_m >= \
                 self.r_max_frac * self.geometry.outer_radius_m:
             raise ValueError("log-polar r_min must be below r_max")
+        if self.geometry.outer_radius_m + self.roi_beyond_outer_m >= \
+                self.r_max_frac * self.geometry.outer_radius_m:
+            raise ValueError("the ROI (outer radius + roi_beyond_outer_m) must end inside the "
+                             "log-polar image (r_max_frac × outer radius)")
+        if not (math.isfinite(self.roi_beyond_outer_m) and self.roi_beyond_outer_m >= 0):
+            raise ValueError(f"roi_beyond_outer_m must be >= 0 (0: the paper's annulus), got "
+                             f"{self.roi_beyond_outer_m!r}")
+        if not (0 <= self.roi_margin_m < self.geometry.outer_radius_m
+                - self.geometry.inner_radius_m):
+            raise ValueError(f"roi_margin_m must be in [0, outer − inner radius), got "
+                             f"{self.roi_margin_m!r}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -350,7 +369,7 @@ def inspect_drum(image, reference, intrinsics: CameraIntrinsics, X_WC: RigidTran
     lp_ref = _remap(ref, map_col, map_row)
     diff = np.abs(lp.astype(np.int16) - lp_ref.astype(np.int16)).max(axis=2).astype(np.uint8)
     band_cols = (r >= inner.radius_m + params.roi_margin_m) & \
-        (r <= outer.radius_m - params.roi_margin_m)
+        (r <= outer.radius_m + params.roi_beyond_outer_m)
     roi = inside & band_cols[None, :]
     changed = roi & (diff >= params.difference_threshold)
     images = (DrumImages(rectified, lp, lp_ref, diff, (changed * 255).astype(np.uint8))

@@ -106,7 +106,8 @@ class DrumReport:
     """What the drum inspection (§2.2) found.
 
     With ``status == STATUS_OK``: ``item_outside`` says whether something lies on the ROI
-    annulus between the opening's inner and outer circle, i.e. an item is partly outside the
+    annulus between the opening's inner and outer circle (and the strip of the front face
+    just outside it, ``DrumParams.roi_beyond_outer_m``), i.e. an item is partly outside the
     drum. If it is, ``item_rc``/``item_W`` locate the largest changed region (its centroid in
     log-polar space, snapped onto the region), ``grasp_rc``/``grasp_W`` are the grasp point on
     it (on the door plane: a 2D camera measures no depth, so the pixel ray is intersected with

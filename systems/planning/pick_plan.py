@@ -13,25 +13,27 @@ vertical line through the grasp point:
    finger clearance); the gripper closes here;
 4. *lift*: ``lift_height_m`` straight up, then held for ``hold_s``.
 
-Each tool point is solved with Drake's `InverseKinematics` (`systems.planning.tool_ik`),
-seeded by the previous solution; the vertical segments are sampled every
-``cartesian_step_m`` so that the joint interpolation between knots stays on the line. Segment
-durations follow the larger joint move (``joint_speed_rad_s``) and tool move
-(``tool_speed_m_s``).
+The tool points become joint knots by `systems.planning.tool_path.follow_tool_targets` (Drake
+IK seeded by the previous solution); the vertical segments are sampled every
+``cartesian_step_m`` so that the joint interpolation between knots stays on the line.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import Context
-from pydrake.trajectories import PiecewisePolynomial
 
-from systems.planning.tool_ik import solve_tool_ik
+from systems.planning.tool_path import (
+    ArmPlanResult,
+    MotionSpeeds,
+    ToolTarget,
+    follow_tool_targets,
+    line_points,
+)
 
 # Phase names, in order.
 PHASES = ("move_over", "approach", "descend", "close", "lift", "hold")
@@ -64,57 +66,47 @@ class PickParams:
         if self.hold_s < 0 or self.grasp_depth_m < 0:
             raise ValueError("PickParams: hold_s and grasp_depth_m must be >= 0")
 
-
-@dataclass(frozen=True)
-class PickPlan:
-    """The pick as knots of the arm's joint positions and the gripper width.
-
-    ``times_s`` (K,) from the plan's start, ``q_knots`` (K, n); ``width_knots_m`` (K,) the
-    finger width commanded during the motion into each knot; ``phase_of_knot`` the phase
-    the motion *into* each knot belongs to; ``tool_points_W`` (K, 3) the TCP targets.
-    """
-
-    times_s: np.ndarray
-    q_knots: np.ndarray
-    width_knots_m: np.ndarray
-    phase_of_knot: tuple[str, ...]
-    tool_points_W: np.ndarray
-
     @property
-    def duration_s(self) -> float:
-        return float(self.times_s[-1])
-
-    @cached_property
-    def arm_trajectory(self) -> PiecewisePolynomial:
-        """Joint positions: cubic, shape-preserving (no overshoot), zero end velocities."""
-        return PiecewisePolynomial.CubicShapePreserving(self.times_s, self.q_knots.T, True)
-
-    def width_at(self, t: float) -> float:
-        """The gripper width command at ``t`` s from the start: the width of the segment
-        being executed (the knot it moves into)."""
-        k = int(np.searchsorted(self.times_s, t, side="right"))
-        return float(self.width_knots_m[min(k, len(self.times_s) - 1)])
-
-    def phase_at(self, t: float) -> str:
-        if t >= self.duration_s:
-            return "done"
-        k = int(np.searchsorted(self.times_s, t, side="right"))
-        return self.phase_of_knot[min(k, len(self.phase_of_knot) - 1)]
+    def speeds(self) -> MotionSpeeds:
+        return MotionSpeeds(self.joint_speed_rad_s, self.tool_speed_m_s, self.min_segment_s)
 
 
-@dataclass(frozen=True)
-class PickPlanResult:
-    plan: PickPlan | None
-    reason: str = ""
+def pick_targets(p_WG: np.ndarray, R_WG: np.ndarray, params: PickParams
+                 ) -> list[ToolTarget] | str:
+    """The tool path of a pick of the grasp at ``p_WG`` with grasp frame ``R_WG`` (columns x
+    along the wrinkle, y across it, z down): clear → pre-grasp → grasp (close) → lift
+    (hold); or the reason there is none (an approach that is not downward)."""
+    p_WG = np.asarray(p_WG, dtype=float).reshape(3)
+    R_WG = np.asarray(R_WG, dtype=float).reshape(3, 3)
+    approach = R_WG[:, 2]
+    if approach[2] > -0.5:
+        return f"grasp approach {np.round(approach, 3)} is not downward"
+    closing = R_WG[:, 1]
+    up = -approach
+    p_grasp = p_WG + (params.tcp_above_fingertips_m - params.grasp_depth_m) * up
+    if p_grasp[2] < params.min_tcp_z_m:
+        p_grasp = p_grasp + (params.min_tcp_z_m - p_grasp[2]) / up[2] * up
+    p_pre = p_WG + params.approach_height_m * up
+    p_lift = p_grasp + params.lift_height_m * up
+    w_open, w_closed = params.open_width_m, params.closed_width_m
+    step = params.cartesian_step_m
 
-    @property
-    def success(self) -> bool:
-        return self.plan is not None
+    def moving(phase: str, points: list[np.ndarray], width: float) -> list[ToolTarget]:
+        return [ToolTarget(phase, p, approach, closing, width) for p in points]
 
-
-def _line(p0: np.ndarray, p1: np.ndarray, step: float) -> list[np.ndarray]:
-    n = max(1, int(np.ceil(np.linalg.norm(p1 - p0) / step)))
-    return [p0 + (p1 - p0) * (k / n) for k in range(1, n + 1)]
+    targets = []
+    if params.clearance_z_m is not None and params.clearance_z_m > p_pre[2]:
+        p_clear = p_pre + (params.clearance_z_m - p_pre[2]) / up[2] * up
+        targets.append(ToolTarget("move_over", p_clear, approach, closing, w_open, free=True))
+        targets += moving("approach", line_points(p_clear, p_pre, step), w_open)
+    else:
+        targets.append(ToolTarget("move_over", p_pre, approach, closing, w_open, free=True))
+    targets += moving("descend", line_points(p_pre, p_grasp, step), w_open)
+    targets.append(ToolTarget("close", None, width_m=w_closed, dwell_s=params.close_s))
+    targets += moving("lift", line_points(p_grasp, p_lift, step), w_closed)
+    if params.hold_s > 0:
+        targets.append(ToolTarget("hold", None, width_m=w_closed, dwell_s=params.hold_s))
+    return targets
 
 
 def plan_pick(
@@ -125,76 +117,15 @@ def plan_pick(
     p_WG: np.ndarray,
     R_WG: np.ndarray,
     params: PickParams | None = None,
-) -> PickPlanResult:
+) -> ArmPlanResult:
     """The pick of a grasp at ``p_WG`` with grasp frame ``R_WG`` (columns x along the
     wrinkle, y across it, z down), starting from ``arm``'s positions in ``context``.
 
     Returns the plan, or no plan with the reason (which tool point had no IK solution).
     """
     params = params if params is not None else PickParams()
-    p_WG = np.asarray(p_WG, dtype=float).reshape(3)
-    R_WG = np.asarray(R_WG, dtype=float).reshape(3, 3)
-    approach = R_WG[:, 2]
-    if approach[2] > -0.5:
-        return PickPlanResult(None, f"grasp approach {np.round(approach, 3)} is not downward")
-    closing = R_WG[:, 1]
-    up = -approach
-    tcp_offset = params.tcp_above_fingertips_m - params.grasp_depth_m
-    p_grasp = p_WG + tcp_offset * up
-    if p_grasp[2] < params.min_tcp_z_m:
-        p_grasp = p_grasp + (params.min_tcp_z_m - p_grasp[2]) / up[2] * up
-    p_pre = p_WG + params.approach_height_m * up
-    p_lift = p_grasp + params.lift_height_m * up
-    points: list[tuple[str, np.ndarray, float]] = []  # (phase, tool point, width)
-    w_open, w_closed = params.open_width_m, params.closed_width_m
-    if params.clearance_z_m is not None and params.clearance_z_m > p_pre[2]:
-        p_clear = p_pre + (params.clearance_z_m - p_pre[2]) / up[2] * up
-        points.append(("move_over", p_clear, w_open))
-        points += [("approach", p, w_open) for p in _line(p_clear, p_pre, params.cartesian_step_m)]
-    else:
-        points.append(("move_over", p_pre, w_open))
-    points += [("descend", p, w_open) for p in _line(p_pre, p_grasp, params.cartesian_step_m)]
-    points.append(("close", p_grasp, w_closed))
-    points += [("lift", p, w_closed) for p in _line(p_grasp, p_lift, params.cartesian_step_m)]
-    points.append(("hold", p_lift, w_closed))
-
-    plant_context = context
-    q_start = plant.GetPositions(plant_context, arm)
-    q_all_saved = plant.GetPositions(plant_context).copy()
-    knots, widths, phases, times = [q_start], [w_open], ["start"], [0.0]
-    tool_points = [tcp.CalcPoseInWorld(plant_context).translation()]
-    try:
-        for k, (phase, p, width) in enumerate(points):
-            if phase in ("close", "hold"):
-                q = knots[-1]
-            else:
-                plant.SetPositions(plant_context, arm, knots[-1])
-                ik = solve_tool_ik(plant, plant_context, arm, tcp, p, approach,
-                                   closing_axis_W=closing, restarts=12 if k == 0 else 0)
-                if not ik.success:
-                    return PickPlanResult(None, f"{phase}: no IK solution for the tool at "
-                                                f"{np.round(p, 3)} m ({ik.reason})")
-                q = ik.q
-            dq = float(np.max(np.abs(q - knots[-1])))
-            dp = float(np.linalg.norm(p - tool_points[-1]))
-            if phase == "close":
-                dt = params.close_s
-            elif phase == "hold":
-                dt = max(params.hold_s, 1e-3)
-            else:
-                # the first (joint-space) move takes at least min_segment_s; the short
-                # Cartesian steps after it a quarter of that
-                dt = max(params.min_segment_s if k == 0 else 0.25 * params.min_segment_s,
-                         dq / params.joint_speed_rad_s, dp / params.tool_speed_m_s)
-            if phase != "move_over" and dq > 0.5:
-                return PickPlanResult(None, f"{phase}: the arm would jump {dq:.2f} rad between "
-                                            "neighbouring tool points (IK branch change)")
-            knots.append(q)
-            widths.append(width)
-            phases.append(phase)
-            times.append(times[-1] + dt)
-            tool_points.append(p)
-    finally:
-        plant.SetPositions(plant_context, q_all_saved)
-    return PickPlanResult(PickPlan(np.array(times), np.array(knots), np.array(widths),
-                                   tuple(phases), np.array(tool_points)))
+    targets = pick_targets(p_WG, R_WG, params)
+    if isinstance(targets, str):
+        return ArmPlanResult(None, targets)
+    return follow_tool_targets(plant, context, arm, tcp, targets, params.speeds,
+                               initial_width_m=params.open_width_m)

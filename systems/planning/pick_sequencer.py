@@ -23,7 +23,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
 from systems.grasp.types import GraspCandidate, GraspResult
-from systems.planning.pick_plan import PickParams, PickPlan, plan_pick
+from systems.planning.arm_plan import ArmPlan
+from systems.planning.pick_plan import PickParams, plan_pick
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class PickStatus:
 @dataclass(frozen=True)
 class _TaskState:
     status: PickStatus
-    plan: PickPlan | None
+    plan: ArmPlan | None
     q_hold: np.ndarray
 
 

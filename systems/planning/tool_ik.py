@@ -19,6 +19,8 @@ from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.solvers import Solve
 from pydrake.systems.framework import Context
 
+INFLUENCE_MARGIN_M = 0.05  # pairs farther than the bound plus this do not enter the constraint
+
 
 @dataclass(frozen=True)
 class ToolIkResult:
@@ -41,6 +43,7 @@ def solve_tool_ik(
     angle_tolerance_rad: float = np.radians(2.0),
     restarts: int = 12,
     closing_axis_W: np.ndarray | None = None,
+    min_distance_m: float | None = None,
 ) -> ToolIkResult:
     """Joint positions of ``arm`` that put ``tool_frame``'s origin at ``p_WT`` with its +z
     axis within ``angle_tolerance_rad`` of ``approach_W``.
@@ -49,6 +52,10 @@ def solve_tool_ik(
     closing axis) along ``closing_axis_W`` made orthogonal to ``approach_W``, up to its sign
     (the gripper is symmetric under a half turn about +z, so the sign nearer the seed's +x is
     used), within the same angle tolerance.
+
+    With ``min_distance_m`` every unfiltered pair of collision geometries keeps at least that
+    signed distance (Drake's ``MinimumDistanceLowerBoundConstraint``); ``context`` must then
+    be the plant's context inside a diagram with its scene graph.
 
     Only ``arm``'s joints move; every other position stays as in ``context``. The seed is
     ``arm``'s positions in ``context`` (the plant's own context); ``restarts`` further seeds drawn
@@ -76,6 +83,9 @@ def solve_tool_ik(
                                   tool_frame.CalcRotationMatrixInWorld(context).col(0))
             ik.AddOrientationConstraint(tool_frame, RotationMatrix(), plant.world_frame(), R_WT,
                                         angle_tolerance_rad)
+        if min_distance_m is not None:
+            ik.AddMinimumDistanceLowerBoundConstraint(min_distance_m,
+                                                      min_distance_m + INFLUENCE_MARGIN_M)
 
     return solve_arm_ik(plant, context, arm, constrain, restarts=restarts)
 

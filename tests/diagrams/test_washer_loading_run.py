@@ -1,4 +1,5 @@
-"""`laundry run washer-loading`: the first main job, its outputs and the browser check."""
+"""`laundry run washer-loading`: the main job — its outputs, the browser check, and one full
+episode with 2 garments that leaves the basket empty."""
 
 from __future__ import annotations
 
@@ -28,8 +29,10 @@ def test_run_writes_metrics_replay_and_camera_pictures(run_dir):
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics.keys() >= METRIC_KEYS
     assert metrics["task"] == "washer-loading"
-    assert metrics["garments"] == 3 and metrics["garments_left"] == 3  # the scripted reach
-    assert metrics["attempts"] == 0 and metrics["all_loaded"] is False  # loads nothing
+    # one second in: the first load has started, nothing has left the basket yet
+    assert metrics["garments"] == 3 and metrics["garments_left"] == 3
+    assert metrics["attempts"] == 1 and metrics["all_loaded"] is False
+    assert metrics["episodes"][0]["end_reason"].startswith("time bound")
     assert metrics["sim_time_s"] == pytest.approx(1.0)
     assert metrics["real_time_factor"] == pytest.approx(
         metrics["sim_time_s"] / metrics["wall_time_s"], rel=0.01)
@@ -51,6 +54,21 @@ def test_replay_draws_the_station_in_a_browser(run_dir):
     assert orange.sum() > 300, f"the arm's orange covers only {orange.sum()} pixels"
     red = (r > 120) & (g < 60) & (b < 60)  # the T-shirt in the basket (cloth drawn by itself)
     assert red.sum() > 100, f"the cloth's red covers only {red.sum()} pixels"
+
+
+def test_one_episode_with_two_garments_empties_the_basket_into_the_drum(tmp_path):
+    assert main(["run", "washer-loading", "--garments", "2", "--seed", "3", "--no-progress",
+                 "--out", str(tmp_path)]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    episode = metrics["episodes"][0]
+    assert episode["end_reason"].startswith("basket empty"), episode["end_reason"]
+    assert metrics["garments"] == 2 and metrics["garments_left"] == 0
+    assert metrics["garments_in_drum"] == 2 and metrics["all_loaded"] is True
+    assert metrics["attempts"] >= 1
+    assert metrics["complete"] + metrics["partial"] + metrics["fell"] == metrics["attempts"]
+    for name in ("attempt1_grasp.png", "inspection00_drum.png", "inspection01_floor.png"):
+        picture = cv2.imread(str(tmp_path / name))
+        assert picture is not None and picture.std() > 1, name
 
 
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path):

@@ -87,7 +87,9 @@ def test_a_garment_over_the_seam_at_theta_zero_is_one_item(empty):
 
 
 def test_a_faint_change_below_the_threshold_is_ignored(empty):
-    image = washer_image(patch=(-0.05, 0.05, -0.22, -0.12, (170, 170, 170)))  # seal 140
+    # Seal 140, cabinet 235: the patch differs from both by less than 50 (the ROI covers the
+    # gasket and the strip of the face just outside it).
+    image = washer_image(patch=(-0.05, 0.05, -0.22, -0.12, (187, 187, 187)))
     report = mut.inspect_drum(image, empty, K, X_WC_FRONT)
     assert report.status == STATUS_OK and not report.item_outside
 

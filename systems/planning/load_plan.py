@@ -1,0 +1,413 @@
+"""The washer-loading motion (``washing_machine_loading_mgac.md`` §2.4) as one `ArmPlan`.
+
+From the inspection pose: a collision-free transit to above the grasp; the top-down pick
+(`systems.planning.pick_plan`: 10 cm above the grasp point, vertical descent, close, lift —
+the lift ends above the basket, so a slipping item falls back in); a collision-free transit to
+the **pre-entry point** on the drum axis (from the tag and the washer model: `DrumAxis`); the
+**entry** along the axis into the drum and the **push** deeper and down (the approach tilting
+down), which presses the load already inside down; **release**; the **retreat** back out
+along the same path; and a transit back to the inspection pose.
+
+The carry, entry and push are tool paths (knots 3 cm apart, the carry on an arc about the
+arm's base axis), each knot an IK solution with Drake's minimum-distance constraint; the moves
+to the grasp and back to the inspection pose are `systems.planning.transit.plan_transit`
+(straight line in joint space if free, else Drake's ``KinematicTrajectoryOptimization`` with
+minimum-distance constraints). Every edge of the finished
+plan is checked with the collision checker (no penetration anywhere, the transits with their
+clearance), so a plan that is returned is collision-free against the washer, the basket, its
+table and the floor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from pydrake.math import RotationMatrix
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.planning import RobotDiagram, SceneGraphCollisionChecker
+
+from systems.planning.arm_plan import ArmPlan
+from systems.planning.pick_plan import PickParams, pick_targets
+from systems.planning.tool_ik import solve_tool_ik
+from systems.planning.tool_path import (
+    ArmPlanResult,
+    MotionSpeeds,
+    ToolTarget,
+    follow_tool_targets,
+    line_points,
+    minimal_rotation,
+    pose_path_targets,
+)
+from systems.planning.transit import TransitParams, path_is_collision_free, plan_transit
+
+
+@dataclass(frozen=True)
+class DrumAxis:
+    """The drum opening's centre ``p_WO`` and the unit axis ``axis_out_W`` pointing out of the
+    washer (the tag's estimate, `systems.inspection.DrumReport`, or the model's)."""
+
+    p_WO: np.ndarray
+    axis_out_W: np.ndarray
+
+    def __post_init__(self) -> None:
+        p, a = np.asarray(self.p_WO, float), np.asarray(self.axis_out_W, float)
+        if p.shape != (3,) or a.shape != (3,) or not np.all(np.isfinite([*p, *a])):
+            raise ValueError(f"DrumAxis: p_WO and axis_out_W must be finite 3-vectors, got "
+                             f"{self.p_WO!r}, {self.axis_out_W!r}")
+        if abs(np.linalg.norm(a) - 1) > 1e-6 or abs(a[2]) > 0.5:
+            raise ValueError(f"DrumAxis: axis_out_W {a} must be a unit, roughly horizontal "
+                             "vector")
+        object.__setattr__(self, "p_WO", p)
+        object.__setattr__(self, "axis_out_W", a)
+
+    def point(self, out_m: float, down_m: float = 0.0) -> np.ndarray:
+        """The point ``out_m`` along the axis from the opening (negative: inside) and
+        ``down_m`` below it."""
+        return self.p_WO + out_m * self.axis_out_W - np.array([0.0, 0.0, down_m])
+
+
+@dataclass(frozen=True)
+class LoadParams:
+    """The drum part of the loading motion (distances along the drum axis from the opening;
+    negative = inside the drum)."""
+
+    pre_entry_m: float = 0.05  # the pre-entry point, in front of the opening (the washer
+    # stands 0.55 m from the arm's base: farther out the wrist would hit the pedestal)
+    entry_m: float = -0.12  # the tool centre on the axis past the door plane
+    push_m: float = -0.20  # the push's end: deeper (the arm reaches to about -0.22) ...
+    push_down_m: float = 0.07  # ... and this far below the axis
+    push_tilt_deg: float = 25.0  # with the approach tilted down by this much
+    release_s: float = 1.0
+    close_s: float = 0.8
+    pull_entry_m: float = 0.02  # the drum correction reaches in past the door plane, ...
+    pull_depth_m: float = 0.08  # ... grasps this far inside ...
+    pull_radius_m: float = 0.07  # ... this far off the axis towards the item ...
+    pull_tilt_deg: float = 30.0  # ... with the approach tilted towards it
+    open_width_m: float = 0.10
+    closed_width_m: float = 0.0
+    carry_height_m: float = 0.05  # the carry runs this far above the pick's clearance ...
+    carry_above_drum_m: float = 0.35  # ... and at least this far above the drum's axis
+    cartesian_step_m: float = 0.03
+    insertion_clearance_m: float = 0.005  # IK keeps the arm this far from everything
+    speeds: MotionSpeeds = field(default_factory=MotionSpeeds)
+    # the carry runs in free space (checked for collisions edge by edge): a faster wrist
+    # turn between its knots is no IK branch change
+    carry_speeds: MotionSpeeds = field(default_factory=lambda: MotionSpeeds(max_step_rad=1.0))
+    transit: TransitParams = field(default_factory=lambda: TransitParams(clearance_m=0.01))
+
+
+# Phase names of a load, in order (the pick's phases come first); a drum correction's are
+# to_drum, entry, reach, close, pull, release, retreat, to_home.
+LOAD_PHASES = ("to_grasp", "approach", "descend", "close", "lift", "to_drum", "entry",
+               "push", "release", "retreat", "to_home")
+
+
+class LoadPlanner:
+    """Plans loads on a station's planning model (which the checker takes over).
+
+    Args:
+        model: the scenario's planning model (`stations.planning_model`).
+        arm_name, tcp_frame_name, tcp_model_name: the arm and its tool frame.
+        edge_step_m: the collision checker's interpolation step.
+    """
+
+    def __init__(self, model: RobotDiagram, arm_name: str = "arm",
+                 tcp_frame_name: str = "grasp_center", tcp_model_name: str = "gripper",
+                 *, edge_step_m: float = 0.01) -> None:
+        plant = model.plant()
+        self._arm: ModelInstanceIndex = plant.GetModelInstanceByName(arm_name)
+        tool = plant.GetModelInstanceByName(tcp_model_name)
+        self.checker = SceneGraphCollisionChecker(
+            model=model, robot_model_instances=[self._arm, tool], edge_step_size=edge_step_m,
+            env_collision_padding=0.0, self_collision_padding=0.0)
+        self.plant = self.checker.plant()
+        self._model_context = self.checker.MakeStandaloneModelContext()
+        self.context = self._model_context.plant_context()
+        self.tcp = self.plant.GetFrameByName(tcp_frame_name, tool)
+        mask = np.zeros(self.plant.num_positions())
+        self.plant.SetPositionsInArray(self._arm, np.ones(self.plant.num_positions(self._arm)),
+                                       mask)
+        self._moving = mask > 0.5
+        self._q_default = self.plant.GetPositions(self.context).copy()
+        base = self.plant.GetBodyByName("base_link", self._arm)
+        self._base_W = self.plant.EvalBodyPoseInWorld(self.context, base).translation()
+
+    @property
+    def arm(self) -> ModelInstanceIndex:
+        return self._arm
+
+    def full(self, q_arm: np.ndarray) -> np.ndarray:
+        """The planning plant's positions with the arm at ``q_arm``, the rest at default."""
+        q = self._q_default.copy()
+        q[self._moving] = q_arm
+        return q
+
+    def is_collision_free(self, q_arm: np.ndarray, padding_m: float = 0.0) -> bool:
+        self.checker.SetPaddingAllRobotEnvironmentPairs(padding_m)
+        return bool(self.checker.CheckConfigCollisionFree(self.full(q_arm)))
+
+    def plan_is_collision_free(self, plan: ArmPlan, padding_m: float = 0.0) -> bool:
+        """Every edge between the plan's knots, checked every ``edge_step_m``."""
+        return self.first_collision(plan, padding_m) is None
+
+    def first_collision(self, plan: ArmPlan, padding_m: float = 0.0) -> str | None:
+        """The phase and knot of the plan's first colliding edge, or None."""
+        self.checker.SetPaddingAllRobotEnvironmentPairs(padding_m)
+        for k in range(1, len(plan.times_s)):
+            if not self.checker.CheckEdgeCollisionFree(self.full(plan.q_knots[k - 1]),
+                                                       self.full(plan.q_knots[k])):
+                return f"{plan.phase_of_knot[k]} (knot {k} at {plan.times_s[k]:.2f} s)"
+        return None
+
+    # -- the load ----------------------------------------------------------------------------
+
+    def plan_load(self, q_start: np.ndarray, p_WG: np.ndarray, R_WG: np.ndarray,
+                  pick: PickParams, drum: DrumAxis, params: LoadParams | None = None,
+                  q_end: np.ndarray | None = None) -> ArmPlanResult:
+        """The whole load from ``q_start`` (the arm's joints) of the grasp (``p_WG``,
+        ``R_WG``: x along the wrinkle, y across it, z down) into the drum, ending at
+        ``q_end`` (default ``q_start``); or no plan and the reason.
+
+        When the fingers cannot close across the wrinkle without the gripper hitting
+        something (the 0.15 m wide gripper next to the basket's wall), the grasp turned a
+        quarter turn about its approach is tried: the fingers then close along it."""
+        params = params if params is not None else LoadParams()
+        q_end = q_start if q_end is None else q_end
+        R_WG = np.asarray(R_WG, dtype=float)
+        first = self._plan_load(q_start, p_WG, R_WG, pick, drum, params, q_end)
+        if first.success:
+            return first
+        quarter = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        turned = self._plan_load(q_start, p_WG, R_WG @ quarter, pick, drum, params, q_end)
+        if turned.success:
+            return turned
+        return ArmPlanResult(None, f"{first.reason}; turned a quarter: {turned.reason}")
+
+    def _plan_load(self, q_start: np.ndarray, p_WG: np.ndarray, R_WG: np.ndarray,
+                   pick: PickParams, drum: DrumAxis, params: LoadParams, q_end: np.ndarray
+                   ) -> ArmPlanResult:
+        targets = pick_targets(p_WG, R_WG, replace(pick, hold_s=0.0))  # no hold: move on
+        if isinstance(targets, str):
+            return ArmPlanResult(None, targets)
+        over, rest = targets[0], targets[1:]
+        q_over = self._solve(over, q_start, restarts=12)
+        if isinstance(q_over, str):
+            return ArmPlanResult(None, f"to_grasp: {q_over}")
+        plan = self._transit("to_grasp", q_start, q_over, params, pick.open_width_m)
+        if isinstance(plan, str):
+            return ArmPlanResult(None, plan)
+        step = self._follow(plan, rest, pick.speeds, plan.width_knots_m[-1])
+        if isinstance(step, str):
+            return ArmPlanResult(None, step)
+        plan = step
+        z_over = max((pick.clearance_z_m or -np.inf) + params.carry_height_m,
+                     drum.p_WO[2] + params.carry_above_drum_m)
+        carry = self._carry_targets(plan.q_knots[-1], z_over, drum, params,
+                                    params.closed_width_m)
+        entry = self._entry_targets(drum, params, carry[-1].closing_W)
+        for targets, speeds in ((carry, params.carry_speeds), (entry, params.speeds)):
+            step = self._follow(plan, targets, speeds, params.closed_width_m,
+                                params.insertion_clearance_m)
+            if isinstance(step, str):
+                return ArmPlanResult(None, step)
+            plan = step
+        plan = self._retreat(plan, params)
+        home = self._transit("to_home", plan.q_knots[-1], q_end, params, params.open_width_m)
+        if isinstance(home, str):
+            return ArmPlanResult(None, home)
+        plan = plan.then(home)
+        collision = self.first_collision(plan)
+        if collision is not None:
+            return ArmPlanResult(None, f"the finished plan collides between knots: {collision}")
+        return ArmPlanResult(plan)
+
+    def plan_pull_in(self, q_start: np.ndarray, p_item_W: np.ndarray, drum: DrumAxis,
+                     params: LoadParams | None = None, q_end: np.ndarray | None = None
+                     ) -> ArmPlanResult:
+        """The drum correction (§2.2, Fig. 9) for an item seen on the door ring at
+        ``p_item_W``: from ``q_start``, carry to the pre-entry point, reach in through the
+        door towards the item — the approach tilted ``pull_tilt_deg`` towards it, the
+        fingers open and closing along the ring's tangent — and grasp the cloth just inside
+        the opening, where the item crosses the lip; pull it deep into the drum (the load's
+        push point), release, retreat the same way, back to ``q_end``."""
+        params = params if params is not None else LoadParams()
+        q_end = q_start if q_end is None else q_end
+        into = -drum.axis_out_W
+        radial = np.asarray(p_item_W, float) - drum.p_WO
+        radial -= (radial @ into) * into
+        u = radial / np.linalg.norm(radial) if np.linalg.norm(radial) > 1e-6 \
+            else np.array([0.0, 0.0, -1.0])
+        tilt = np.radians(params.pull_tilt_deg)
+        approach = np.cos(tilt) * into + np.sin(tilt) * u
+        closing = np.cross(u, into)
+        p_door = drum.p_WO + params.pull_entry_m * into
+        p_grasp = drum.p_WO + params.pull_depth_m * into + params.pull_radius_m * u
+        p_pull = drum.point(params.push_m, params.push_down_m)
+        w_open, w_closed = params.open_width_m, params.closed_width_m
+        carry = self._carry_targets(q_start, drum.p_WO[2] + params.carry_above_drum_m, drum,
+                                    params, w_open)
+        R_pre_x = carry[-1].closing_W
+        step = params.cartesian_step_m
+        targets = [ToolTarget("entry", p, into, R_pre_x, w_open)
+                   for p in line_points(carry[-1].p_WT, p_door, step)]
+        # turn from the entry pose to the grasp pose on the way (the closing axis's sign
+        # that needs the least roll: the gripper is symmetric under a half turn)
+        closing = closing if closing @ R_pre_x >= 0 else -closing
+        R_entry = RotationMatrix(np.column_stack([R_pre_x, np.cross(into, R_pre_x), into]))
+        R_grasp = RotationMatrix(np.column_stack([closing, np.cross(approach, closing),
+                                                  approach]))
+        targets += pose_path_targets("reach", [p_door, p_grasp], R_entry, R_grasp, w_open,
+                                     step_m=step)
+        targets.append(ToolTarget("close", None, width_m=w_closed, dwell_s=params.close_s))
+        targets += [ToolTarget("pull", p, approach, closing, w_closed)
+                    for p in line_points(p_grasp, p_pull, step)]
+        targets.append(ToolTarget("release", None, width_m=w_open, dwell_s=params.release_s))
+        self.plant.SetPositions(self.context, self.full(q_start))
+        reached = follow_tool_targets(self.plant, self.context, self._arm, self.tcp, carry,
+                                      params.carry_speeds, initial_width_m=w_open,
+                                      min_distance_m=params.insertion_clearance_m)
+        if not reached.success:
+            return reached
+        plan = self._follow(reached.plan, targets, params.speeds, w_open,
+                            params.insertion_clearance_m)
+        if isinstance(plan, str):
+            return ArmPlanResult(None, plan)
+        plan = self._retreat(plan, params)
+        home = self._transit("to_home", plan.q_knots[-1], q_end, params, w_open)
+        if isinstance(home, str):
+            return ArmPlanResult(None, home)
+        plan = plan.then(home)
+        collision = self.first_collision(plan)
+        if collision is not None:
+            return ArmPlanResult(None, f"the finished plan collides between knots: {collision}")
+        return ArmPlanResult(plan)
+
+    # -- pieces ------------------------------------------------------------------------------
+
+    def _solve(self, target: ToolTarget, q_seed: np.ndarray, *, restarts: int = 0,
+               min_distance_m: float | None = None) -> np.ndarray | str:
+        self.plant.SetPositions(self.context, self.full(q_seed))
+        ik = solve_tool_ik(self.plant, self.context, self._arm, self.tcp, target.p_WT,
+                           target.approach_W, closing_axis_W=target.closing_W,
+                           restarts=restarts, min_distance_m=min_distance_m)
+        if not ik.success:
+            return f"no IK solution at {np.round(target.p_WT, 3)} m ({ik.reason})"
+        return ik.q
+
+    def _transit(self, phase: str, q0: np.ndarray, q1: np.ndarray, params: LoadParams,
+                 width_m: float) -> ArmPlan | str:
+        self.checker.SetPaddingAllRobotEnvironmentPairs(params.transit.clearance_m)
+        velocity = np.full(self.plant.num_positions(), params.speeds.joint_speed_rad_s)
+        result = plan_transit(self.checker, self.full(q0), self.full(q1), self._moving,
+                              velocity, params.transit)
+        self.checker.SetPaddingAllRobotEnvironmentPairs(0.0)
+        if not result.success:
+            # leaving or reaching a pose near the cloth's surfaces within the clearance:
+            # fall back to the line without clearance
+            line = np.array([self.full(q0), self.full(q1)])
+            if not path_is_collision_free(self.checker, line):
+                return f"{phase}: {result.reason}"
+            q_path = line
+        else:
+            q_path = result.q_path
+        q_arm = q_path[:, self._moving]
+        times, tool = [0.0], []
+        for k, q in enumerate(q_arm):
+            if k > 0:
+                dq = float(np.max(np.abs(q - q_arm[k - 1])))
+                times.append(times[-1] + max(0.25 * params.speeds.min_segment_s,
+                                             dq / params.speeds.joint_speed_rad_s))
+            self.plant.SetPositions(self.context, self.full(q))
+            tool.append(self.tcp.CalcPoseInWorld(self.context).translation())
+        if len(times) == 2:
+            times[1] = max(times[1], params.speeds.min_segment_s)
+        return ArmPlan(np.array(times), q_arm, np.full(len(times), width_m),
+                       ("start",) + (phase,) * (len(times) - 1), np.array(tool))
+
+    def _follow(self, plan: ArmPlan, targets: list[ToolTarget], speeds: MotionSpeeds,
+                width_m: float, min_distance_m: float | None = None) -> ArmPlan | str:
+        self.plant.SetPositions(self.context, self.full(plan.q_knots[-1]))
+        result = follow_tool_targets(self.plant, self.context, self._arm, self.tcp, targets,
+                                     speeds, initial_width_m=width_m,
+                                     min_distance_m=min_distance_m)
+        if not result.success:
+            return result.reason
+        return plan.then(result.plan)
+
+    def _carry_targets(self, q_from: np.ndarray, z_over: float, drum: DrumAxis,
+                       params: LoadParams, width_m: float) -> list[ToolTarget]:
+        """From the tool pose at ``q_from``: straight up to ``z_over`` (after a pick: over
+        the basket, so a slipping item falls back in); then at that height on an arc about
+        the arm's base axis (radius and azimuth interpolated: the tool never swings in close
+        to the arm) to above the pre-entry point while it turns to point into the drum (the
+        smallest rotation between the two approach directions); then straight down in
+        front of the door to the pre-entry point."""
+        self.plant.SetPositions(self.context, self.full(q_from))
+        X_from = self.tcp.CalcPoseInWorld(self.context)
+        p_from, R_from = X_from.translation(), X_from.rotation()
+        z_over = max(z_over, p_from[2])
+        p_over = np.array([p_from[0], p_from[1], z_over])
+        R_pre = minimal_rotation(R_from.col(2), -drum.axis_out_W) @ R_from
+        step = params.cartesian_step_m
+        targets = pose_path_targets("to_drum", [p_from, p_over], R_from, R_from, width_m,
+                                    step_m=step) if z_over > p_from[2] + 1e-3 else []
+        p_pre = drum.point(params.pre_entry_m)
+        p_above_pre = np.array([p_pre[0], p_pre[1], max(z_over, p_pre[2])])
+        arc = cylindrical_arc(p_over, p_above_pre, self._base_W,
+                              max(2, int(np.ceil(np.linalg.norm(p_over[:2]) * np.pi / step))))
+        targets += pose_path_targets("to_drum", arc, R_from, R_pre, width_m, step_m=step)
+        targets += pose_path_targets("to_drum", [p_above_pre, p_pre], R_pre, R_pre, width_m,
+                                     step_m=step)
+        return targets
+
+    @staticmethod
+    def _entry_targets(drum: DrumAxis, params: LoadParams, closing: np.ndarray
+                       ) -> list[ToolTarget]:
+        """From the pre-entry point: the entry along the axis, the push (tilting down), the
+        release."""
+        into = -drum.axis_out_W
+        p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
+        p_push = drum.point(params.push_m, params.push_down_m)
+        tilt = np.radians(params.push_tilt_deg)
+        w = params.closed_width_m
+        targets = [ToolTarget("entry", p, into, closing, w)
+                    for p in line_points(p_pre, p_in, params.cartesian_step_m)]
+        push = line_points(p_in, p_push, params.cartesian_step_m)
+        for k, p in enumerate(push, start=1):
+            a = tilt * k / len(push)
+            approach = np.cos(a) * into + np.sin(a) * np.array([0.0, 0.0, -1.0])
+            targets.append(ToolTarget("push", p, approach, closing, w))
+        targets.append(ToolTarget("release", None, width_m=params.open_width_m,
+                                  dwell_s=params.release_s))
+        return targets
+
+    @staticmethod
+    def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:
+        """Back out along the push, entry and carry knots in reverse (the same joint
+        positions, so the same collision-free path), fingers open, to above the basket."""
+        phases = np.array(plan.phase_of_knot)
+        first = int(np.flatnonzero(phases == "to_drum")[0]) - 1  # over the basket
+        last = int(np.flatnonzero(phases == "release")[-1])
+        keep = [k for k in range(last, first - 1, -1) if phases[k] != "release" or k == last]
+        dt = np.diff(plan.times_s)[[k - 1 for k in keep[:-1]]]  # the same segment durations
+        back = ArmPlan(np.concatenate([[0.0], np.cumsum(dt)]), plan.q_knots[keep],
+                       np.full(len(keep), params.open_width_m),
+                       ("start",) + ("retreat",) * (len(keep) - 1), plan.tool_points_W[keep])
+        return plan.then(back)
+
+
+def cylindrical_arc(p0: np.ndarray, p1: np.ndarray, center_W: np.ndarray, n: int
+                    ) -> list[np.ndarray]:
+    """``n + 1`` points from ``p0`` to ``p1`` with the radius and azimuth about the vertical
+    axis through ``center_W``, and the height, each interpolated linearly."""
+    d0, d1 = p0[:2] - center_W[:2], p1[:2] - center_W[:2]
+    r0, r1 = np.linalg.norm(d0), np.linalg.norm(d1)
+    a0 = np.arctan2(d0[1], d0[0])
+    da = (np.arctan2(d1[1], d1[0]) - a0 + np.pi) % (2 * np.pi) - np.pi
+    points = []
+    for s in np.linspace(0.0, 1.0, n + 1):
+        r, a = (1 - s) * r0 + s * r1, a0 + s * da
+        points.append(np.array([center_W[0] + r * np.cos(a), center_W[1] + r * np.sin(a),
+                                (1 - s) * p0[2] + s * p1[2]]))
+    return points

@@ -1,0 +1,122 @@
+"""The washer-loading motion on the washer-loading station's planning model: collision-free
+(checked with the plant's own collision queries along the executed trajectory), into the
+drum, back to the inspection pose."""
+
+import numpy as np
+import pytest
+
+from diagrams.washer_loading import loading_params
+from stations.planning_model import make_planning_model
+from stations.scenario import load_scenario, scenario_file
+from systems.grasp.types import grasp_rotation
+from systems.planning.load_plan import LOAD_PHASES, DrumAxis, LoadPlanner, cylindrical_arc
+from systems.planning.transit import plan_transit
+
+DOWN = grasp_rotation(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+
+
+@pytest.fixture(scope="module")
+def setup():
+    scenario = load_scenario(filename=scenario_file("washer_loading"), scenario_name="default")
+    planner = LoadPlanner(make_planning_model(scenario))
+    plant, context = planner.plant, planner.context
+
+    def frame(name, model):
+        return plant.GetFrameByName(name, plant.GetModelInstanceByName(model)
+                                    ).CalcPoseInWorld(context)
+
+    X_WO = frame("drum_opening_center", "washer")
+    drum = DrumAxis(X_WO.translation(), X_WO.rotation().col(0))
+    q_home = plant.GetPositions(context, planner.arm)
+    floor = frame("inner_floor_center", "basket").translation()
+    params = loading_params(scenario)
+    plan = planner.plan_load(q_home, floor + np.array([0.08, 0.05, 0.08]), DOWN, params.basket_pick,
+                             drum)
+    assert plan.success, plan.reason
+    return {"scenario": scenario, "planner": planner, "drum": drum, "q_home": q_home,
+            "floor": floor, "params": params, "plan": plan.plan, "X_WO": X_WO}
+
+
+def test_the_load_is_collision_free_by_the_plants_own_queries(setup):
+    # an independent planning model: its scene graph's penetration query, every 20 ms
+    model = make_planning_model(setup["scenario"])
+    plant = model.plant()
+    context = model.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    arm = plant.GetModelInstanceByName("arm")
+    plan = setup["plan"]
+    trajectory = plan.arm_trajectory
+    for t in np.arange(0.0, plan.duration_s, 0.02):
+        plant.SetPositions(plant_context, arm, trajectory.value(t).ravel())
+        query = plant.get_geometry_query_input_port().Eval(plant_context)
+        pairs = query.ComputePointPairPenetration()
+        names = [(query.inspector().GetName(p.id_A), query.inspector().GetName(p.id_B))
+                 for p in pairs]
+        assert not pairs, f"t = {t:.2f} s ({plan.phase_at(t)}): {names}"
+
+
+def test_the_load_releases_inside_the_drum_and_ends_at_the_inspection_pose(setup):
+    plan, X_WO = setup["plan"], setup["X_WO"]
+    phases = list(plan.phase_of_knot)
+    order = [p for i, p in enumerate(phases) if p != "start" and (i == 0 or phases[i - 1] != p)]
+    assert order == list(LOAD_PHASES)
+    release = plan.tool_points_W[phases.index("release")]
+    p_O = X_WO.inverse().multiply(release)
+    assert p_O[0] < -0.15, "the tool centre is well past the door plane"
+    assert np.hypot(p_O[1], p_O[2]) < 0.15, "and within the door's radius of the axis"
+    np.testing.assert_allclose(plan.q_knots[-1], setup["q_home"], atol=1e-9)
+    # fingers: open to the grasp, closed from the close to the release, open after it
+    t_close = plan.phase_times("close")[1]
+    t_release = plan.phase_times("release")
+    assert plan.width_at(0.1) == pytest.approx(0.10)
+    assert plan.width_at(0.5 * (t_close + t_release[0])) == 0.0
+    assert plan.width_at(t_release[1] + 0.1) == pytest.approx(0.10)
+    # the lift ends above the basket: the carry starts there, above the rim
+    lift_end = plan.tool_points_W[max(i for i, p in enumerate(phases) if p == "lift")]
+    assert np.linalg.norm(lift_end[:2] - setup["floor"][:2]) < 0.2
+
+
+def test_the_push_goes_deeper_and_down_with_the_tool_tilted_down(setup):
+    plan, X_WO = setup["plan"], setup["X_WO"]
+    phases = np.array(plan.phase_of_knot)
+    entry = X_WO.inverse().multiply(plan.tool_points_W[phases == "entry"][-1])
+    push = X_WO.inverse().multiply(plan.tool_points_W[phases == "push"][-1])
+    assert push[0] < entry[0] - 0.05 and push[2] < entry[2] - 0.05
+
+
+def test_unreachable_and_upward_grasps_give_no_plan_with_the_reason(setup):
+    planner, params = setup["planner"], setup["params"]
+    far = planner.plan_load(setup["q_home"], np.array([2.5, 0.0, 0.5]), DOWN,
+                            params.basket_pick, setup["drum"])
+    assert not far.success and "no IK solution" in far.reason
+    up = planner.plan_load(setup["q_home"], setup["floor"] + np.array([0, 0, 0.1]),
+                           DOWN @ np.diag([1, -1, -1.0]), params.basket_pick, setup["drum"])
+    assert not up.success and "not downward" in up.reason
+
+
+def test_a_transit_to_a_pose_in_collision_is_refused(setup):
+    planner = setup["planner"]
+    q_home = planner.full(setup["q_home"])
+    inside_table = q_home.copy()
+    inside_table[planner.plant.GetJointByName("joint2").position_start()] = 1.9  # arm folded
+    assert not planner.checker.CheckConfigCollisionFree(inside_table)
+    velocity = np.full(len(q_home), 1.0)
+    moving = np.zeros(len(q_home), bool)
+    moving[:6] = True
+    result = plan_transit(planner.checker, q_home, inside_table, moving, velocity)
+    assert not result.success and "goal configuration is in collision" in result.reason
+
+
+def test_drum_axis_rejects_bad_input():
+    with pytest.raises(ValueError, match="unit"):
+        DrumAxis(np.zeros(3), np.array([0.0, 0.0, 1.0]))
+    with pytest.raises(ValueError, match="finite"):
+        DrumAxis(np.array([np.nan, 0, 0]), np.array([1.0, 0, 0]))
+
+
+def test_the_carry_arc_keeps_its_distance_from_the_base_axis():
+    points = cylindrical_arc(np.array([0.0, 0.5, 0.8]), np.array([0.5, 0.0, 0.8]),
+                             np.zeros(3), 10)
+    radii = [np.hypot(p[0], p[1]) for p in points]
+    np.testing.assert_allclose(radii, 0.5, atol=1e-12)
+    np.testing.assert_allclose(points[-1], [0.5, 0.0, 0.8], atol=1e-12)
