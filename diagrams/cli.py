@@ -29,7 +29,8 @@ TASK_MODULES = {task: "diagrams." + task.replace("-", "_") for task in TASKS}
 # Task-specific options: name → (argparse kwargs); each task reads the ones it knows.
 TASK_OPTIONS: dict[str, dict] = {
     "method": {"help": "bin-picking: grasp method(s), comma-separated "
-                       "(entropy,mgac,wrinkledness)"},
+                       "(entropy,mgac,wrinkledness); washer-loading: one of them "
+                       "(default entropy)"},
     "shape": {"help": "contour-tracing: cloth shape (triangle, rectangle, circle)"},
     "varsigma": {"type": int, "help": "contour-tracing: ς of eq. 4 in pixels (50 or 200)"},
     "garment": {"help": "unfolding: garment (towel, tshirt, trousers, polo, skirt)"},

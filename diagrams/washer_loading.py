@@ -10,9 +10,10 @@ pre-entry on the drum axis from the tag, entry, push, release, retreat — inspe
 and the floor after each load and corrects (`systems.planning.loading_sequencer`).
 
 **Scoring** (from the simulation's ground truth, never seen by the algorithms): at the end,
-each garment is *in the drum* (every particle inside the drum's cylinder), *partly out*
-(some inside), *on the floor* (any particle on the floor, none inside), *in the basket*
-(most particles inside the basket's box) or elsewhere.
+each garment is *in the drum* (every particle inside the drum's cylinder, or resting on the
+lip within the door opening no more than ``DOOR_TOLERANCE_M`` in front of the door plane),
+*partly out* (some inside), *on the floor* (any particle on the floor, none inside), *in the
+basket* (most particles inside the basket's box) or elsewhere.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from stations.scenario import GarmentConfig, Scenario
 from stations.station import make_station
 from systems.grasp import GraspSelector
 from systems.grasp.types import GraspResult
-from systems.inspection import DrumInspector, FloorInspector
+from systems.inspection import DrumGeometry, DrumInspector, FloorInspector
 from systems.planning.load_plan import LoadPlanner
 from systems.planning.loading_sequencer import OUTCOMES, LoadingParams, LoadingSequencer
 from systems.planning.pick_plan import PickParams
@@ -53,6 +54,8 @@ DEFAULT_METHOD = "entropy"
 GRIP_FORCE_LIMIT_N = 40.0
 FINGER_CLEARANCE_M = 0.008  # fingertips stay this far above the floor they grasp from
 POLL_S = 0.25
+DRUM_RADIUS_M = 0.25  # the bundled washer's drum (models/README.md)
+DOOR_TOLERANCE_M = 0.02  # cloth this far in front of the door plane, within the opening, is in
 
 
 def episode_garments(seed: int, count: int) -> list[GarmentConfig]:
@@ -80,6 +83,7 @@ class Washer:
     basket's inner box."""
 
     X_WO: np.ndarray  # 4 x 4 drum-opening frame (+x out of the washer)
+    door_radius_m: float
     drum_radius_m: float
     drum_depth_m: float
     basket_lo: np.ndarray
@@ -100,16 +104,22 @@ class Washer:
         lo = frame("rim_inner_min", "basket").translation()
         hi = frame("rim_inner_max", "basket").translation()
         floor = frame("inner_floor_center", "basket").translation()
-        return Washer(X_WO.GetAsMatrix4(), 0.25, depth, np.array([lo[0], lo[1], floor[2]]),
-                      np.array([hi[0], hi[1], hi[2] + 0.15]))
+        door = DrumGeometry.from_plant(plant, plant.GetModelInstanceByName("washer"))
+        return Washer(X_WO.GetAsMatrix4(), door.inner_radius_m, DRUM_RADIUS_M, depth,
+                      np.array([lo[0], lo[1], floor[2]]), np.array([hi[0], hi[1], hi[2] + 0.15]))
 
     def classify(self, positions: np.ndarray, garment_id: np.ndarray) -> list[str]:
         """Per garment: ``in_drum``, ``partly_out``, ``on_floor``, ``in_basket`` or
         ``elsewhere``."""
         X_OW = np.linalg.inv(self.X_WO)
         p_O = positions @ X_OW[:3, :3].T + X_OW[:3, 3]
-        inside = ((p_O[:, 0] < 0) & (p_O[:, 0] > -self.drum_depth_m - 0.02)
-                  & (np.hypot(p_O[:, 1], p_O[:, 2]) < self.drum_radius_m + 0.02))
+        r = np.hypot(p_O[:, 1], p_O[:, 2])
+        in_drum = (p_O[:, 0] < 0) & (p_O[:, 0] > -self.drum_depth_m - 0.02) \
+            & (r < self.drum_radius_m + 0.02)
+        # cloth resting on the lip within the opening, no further out than the gasket: a
+        # closing door pushes it in
+        in_door = (p_O[:, 0] < DOOR_TOLERANCE_M) & (r < self.door_radius_m + 0.01)
+        inside = in_drum | in_door
         in_box = np.all((positions >= self.basket_lo) & (positions <= self.basket_hi), axis=1)
         on_floor = positions[:, 2] < 0.03
         labels = []

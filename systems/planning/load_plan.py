@@ -78,6 +78,8 @@ class LoadParams:
     push_m: float = -0.20  # the push's end: deeper (the arm reaches to about -0.22) ...
     push_down_m: float = 0.07  # ... and this far below the axis
     push_tilt_deg: float = 25.0  # with the approach tilted down by this much
+    sweep_back_m: float = 0.04  # after the release the sweep goes back this far from the entry
+    sweep_down_m: float = 0.10  # ... and in again this far below the axis
     release_s: float = 1.0
     close_s: float = 0.8
     pull_entry_m: float = 0.02  # the drum correction reaches in past the door plane, ...
@@ -100,7 +102,7 @@ class LoadParams:
 # Phase names of a load, in order (the pick's phases come first); a drum correction's are
 # to_drum, entry, reach, close, pull, release, retreat, to_home.
 LOAD_PHASES = ("to_grasp", "approach", "descend", "close", "lift", "to_drum", "entry",
-               "push", "release", "retreat", "to_home")
+               "push", "release", "sweep", "retreat", "to_home")
 
 
 class LoadPlanner:
@@ -365,7 +367,7 @@ class LoadPlanner:
     def _entry_targets(drum: DrumAxis, params: LoadParams, closing: np.ndarray
                        ) -> list[ToolTarget]:
         """From the pre-entry point: the entry along the axis, the push (tilting down), the
-        release."""
+        release, the sweep."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
         p_push = drum.point(params.push_m, params.push_down_m)
@@ -380,20 +382,35 @@ class LoadPlanner:
             targets.append(ToolTarget("push", p, approach, closing, w))
         targets.append(ToolTarget("release", None, width_m=params.open_width_m,
                                   dwell_s=params.release_s))
+        # the sweep: fingers closed, back towards the door low over the drum floor and in
+        # again, pushing the load in (and with it the cloth still lying over the lip)
+        tilted = targets[-2].approach_W
+        p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
+        p_deep = drum.point(params.push_m, params.sweep_down_m)
+        targets.append(ToolTarget("sweep", None, width_m=w, dwell_s=params.close_s))
+        targets += [ToolTarget("sweep", p, tilted, closing, w)
+                    for p in line_points(p_push, p_back, params.cartesian_step_m)
+                    + line_points(p_back, p_deep, params.cartesian_step_m)]
         return targets
 
     @staticmethod
     def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:
-        """Back out along the push, entry and carry knots in reverse (the same joint
-        positions, so the same collision-free path), fingers open, to above the basket."""
+        """Back out along the knots since the carry began, in reverse (the same joint
+        positions, so the same collision-free path; dwells skipped), fingers open, to where
+        the carry started (above the basket after a pick)."""
         phases = np.array(plan.phase_of_knot)
-        first = int(np.flatnonzero(phases == "to_drum")[0]) - 1  # over the basket
-        last = int(np.flatnonzero(phases == "release")[-1])
-        keep = [k for k in range(last, first - 1, -1) if phases[k] != "release" or k == last]
-        dt = np.diff(plan.times_s)[[k - 1 for k in keep[:-1]]]  # the same segment durations
-        back = ArmPlan(np.concatenate([[0.0], np.cumsum(dt)]), plan.q_knots[keep],
+        first = int(np.flatnonzero(phases == "to_drum")[0]) - 1
+        keep = [k for k in range(len(phases) - 1, first - 1, -1)
+                if k == first or not np.array_equal(plan.q_knots[k], plan.q_knots[k - 1])]
+        q, p = plan.q_knots[keep], plan.tool_points_W[keep]
+        speeds = params.speeds
+        dt = [max(0.25 * speeds.min_segment_s,
+                  float(np.max(np.abs(q[i + 1] - q[i]))) / speeds.joint_speed_rad_s,
+                  float(np.linalg.norm(p[i + 1] - p[i])) / speeds.tool_speed_m_s)
+              for i in range(len(keep) - 1)]
+        back = ArmPlan(np.concatenate([[0.0], np.cumsum(dt)]), q,
                        np.full(len(keep), params.open_width_m),
-                       ("start",) + ("retreat",) * (len(keep) - 1), plan.tool_points_W[keep])
+                       ("start",) + ("retreat",) * (len(keep) - 1), p)
         return plan.then(back)
 
 

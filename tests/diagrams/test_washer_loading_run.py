@@ -6,10 +6,13 @@ from __future__ import annotations
 import json
 
 import cv2
+import numpy as np
 import pytest
 
 from diagrams.cli import main
 from diagrams.replay import screenshot_replay
+from diagrams.washer_loading import Washer
+from stations.scenario import load_scenario, scenario_file
 
 METRIC_KEYS = {"task", "seed", "sim_time_s", "wall_time_s", "real_time_factor", "garments",
                "attempts", "complete", "partial", "fell", "recoveries", "garments_left",
@@ -69,6 +72,29 @@ def test_one_episode_with_two_garments_empties_the_basket_into_the_drum(tmp_path
     for name in ("attempt1_grasp.png", "inspection00_drum.png", "inspection01_floor.png"):
         picture = cv2.imread(str(tmp_path / name))
         assert picture is not None and picture.std() > 1, name
+
+
+def test_the_ground_truth_scoring_of_garments():
+    scenario = load_scenario(filename=scenario_file("washer_loading"), scenario_name="default")
+    washer = Washer.from_scenario(scenario)
+    X_WO = washer.X_WO
+
+    def at(x_O, y_O, z_O):  # a point in the drum-opening frame, in world
+        return (X_WO @ np.array([x_O, y_O, z_O, 1.0]))[:3]
+
+    basket = 0.5 * (washer.basket_lo + washer.basket_hi)
+    garments = {
+        "in_drum": [at(-0.2, 0.0, -0.1), at(-0.05, 0.1, 0.0)],
+        "on the lip, in the opening": [at(-0.2, 0.0, -0.1), at(0.015, 0.0, -0.15)],
+        "partly_out": [at(-0.2, 0.0, -0.1), at(0.05, 0.0, -0.2)],
+        "on_floor": [np.array([0.3, 0.0, 0.01]), np.array([0.3, 0.1, 0.05])],
+        "in_basket": [basket, basket + 0.01],
+        "elsewhere": [np.array([0.0, -0.5, 1.5])] * 2,
+    }
+    positions = np.array([p for points in garments.values() for p in points])
+    garment_id = np.repeat(np.arange(len(garments)), 2)
+    assert washer.classify(positions, garment_id) == [
+        "in_drum", "in_drum", "partly_out", "on_floor", "in_basket", "elsewhere"]
 
 
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path):

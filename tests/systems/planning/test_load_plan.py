@@ -65,12 +65,15 @@ def test_the_load_releases_inside_the_drum_and_ends_at_the_inspection_pose(setup
     assert p_O[0] < -0.15, "the tool centre is well past the door plane"
     assert np.hypot(p_O[1], p_O[2]) < 0.15, "and within the door's radius of the axis"
     np.testing.assert_allclose(plan.q_knots[-1], setup["q_home"], atol=1e-9)
-    # fingers: open to the grasp, closed from the close to the release, open after it
+    # fingers: open to the grasp, closed from the close to the release, open in it, closed
+    # for the sweep, open in the retreat
     t_close = plan.phase_times("close")[1]
     t_release = plan.phase_times("release")
     assert plan.width_at(0.1) == pytest.approx(0.10)
     assert plan.width_at(0.5 * (t_close + t_release[0])) == 0.0
-    assert plan.width_at(t_release[1] + 0.1) == pytest.approx(0.10)
+    assert plan.width_at(0.5 * sum(t_release)) == pytest.approx(0.10)
+    assert plan.width_at(0.5 * sum(plan.phase_times("sweep"))) == 0.0
+    assert plan.width_at(0.5 * sum(plan.phase_times("retreat"))) == pytest.approx(0.10)
     # the lift ends above the basket: the carry starts there, above the rim
     lift_end = plan.tool_points_W[max(i for i, p in enumerate(phases) if p == "lift")]
     assert np.linalg.norm(lift_end[:2] - setup["floor"][:2]) < 0.2
