@@ -51,16 +51,16 @@ class Scene:
     pinches: tuple[Pinch, ...] = ()
 
 
-def _rot2(yaw: float) -> np.ndarray:
+def rotation_2d(yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s], [s, c]])
 
 
-def _collar(model: ClothModel) -> np.ndarray:
+def collar_indices(model: ClothModel) -> np.ndarray:
     return np.nonzero(model.mesh.part == Part.COLLAR)[0]
 
 
-def _fold_radius(model: ClothModel, params: ClothParams) -> float:
+def fold_radius(model: ClothModel, params: ClothParams) -> float:
     return max(0.5 * params.self_collision_distance_m, float(model.thickness.max()))
 
 
@@ -78,7 +78,7 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     params = params or ClothParams(self_collision=folds > 0)
     model = build_model([garment])
     xy, z = model.mesh.uv.copy(), np.zeros(model.n_particles)
-    r = _fold_radius(model, params)
+    r = fold_radius(model, params)
     layers = np.zeros(model.n_particles, dtype=np.int64)
     edges_xy = []
     angle = rng.uniform(-0.25, 0.25) + (0.5 * np.pi if rng.uniform() < 0.5 else 0.0)
@@ -97,7 +97,7 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
             edges_xy.append((edge_at + proj.min() * t, edge_at + proj.max() * t,
                              float(z[hinge].max())))
     yaw = rng.uniform(-np.pi, np.pi)
-    R = _rot2(yaw)
+    R = rotation_2d(yaw)
     centre = np.asarray(center_xy_m, dtype=float)
     offset = 0.5 * (xy.min(0) + xy.max(0))
     world_xy = (xy - offset) @ R.T + centre
@@ -108,7 +108,7 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
                   for p0, p1, h in edges_xy]
     state = ClothState.at_rest(model, positions)
     gt = {"garment": garment.name, "folds": folds, "fold_edges_W": fold_edges,
-          "layers": layers, "yaw_rad": yaw, "collar_indices": _collar(model)}
+          "layers": layers, "yaw_rad": yaw, "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt)
 
 
@@ -140,7 +140,7 @@ def wrinkled_on_board(garment: GarmentSpec, board_z_m: float, center_xy_m: Seque
     model = build_model([garment])
     uv = model.mesh.uv
     width = (max(0.015, garment.spacing_m), max(0.03, 1.5 * garment.spacing_m))
-    R = _rot2(yaw_rad)
+    R = rotation_2d(yaw_rad)
     centre = np.asarray(center_xy_m, dtype=float)
     base = board_z_m + 0.5 * model.thickness
     for _ in range(_WRINKLE_ATTEMPTS):
@@ -200,12 +200,12 @@ def wrinkled_on_board(garment: GarmentSpec, board_z_m: float, center_xy_m: Seque
         "wrinkle_mask": mask.reshape(gy.shape),
         "mask_origin_xy_m": lo,
         "mask_pixel_m": mask_pixel_m,
-        "collar_indices": _collar(model),
+        "collar_indices": collar_indices(model),
     }
     return Scene(model, state, params, gt)
 
 
-def _fold_to_fit(xy: np.ndarray, z: np.ndarray, fit: np.ndarray, r: float,
+def fold_to_fit(xy: np.ndarray, z: np.ndarray, fit: np.ndarray, r: float,
                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Fold in two across the longer side until the layout fits in ``fit`` (2,) m."""
     for _ in range(6):
@@ -239,18 +239,18 @@ def drop_into_basket(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS
     rng = np.random.default_rng(seed)
     params = params or ClothParams(self_collision=True)
     model = build_model(list(garments))
-    r = _fold_radius(model, params)
+    r = fold_radius(model, params)
     fit = 0.8 * np.asarray(opening_size_m, dtype=float)
     centre = np.asarray(opening_center_W, dtype=float)
     positions = np.zeros((model.n_particles, 3))
     z_next = centre[2] + 0.03
     for g in range(len(garments)):
         sl = model.garment_slice(g)
-        xy, z = _fold_to_fit(model.mesh.uv[sl].copy(), np.zeros(sl.stop - sl.start), fit, r,
+        xy, z = fold_to_fit(model.mesh.uv[sl].copy(), np.zeros(sl.stop - sl.start), fit, r,
                              rng)
         xy = xy - 0.5 * (xy.min(0) + xy.max(0))
         yaw = rng.uniform(-0.15, 0.15) + (np.pi if rng.uniform() < 0.5 else 0.0)
-        xy = xy @ _rot2(yaw).T
+        xy = xy @ rotation_2d(yaw).T
         slack = np.maximum(0.5 * (np.asarray(opening_size_m) - (xy.max(0) - xy.min(0))) - 0.02,
                            0.0)
         shift = rng.uniform(-1, 1, size=2) * slack
@@ -259,7 +259,7 @@ def drop_into_basket(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS
     state = ClothState.at_rest(model, positions)
     for _ in range(round(settle_s / dt)):
         state = step(model, state, params, colliders, X_WS, dt).state
-    gt = {"garment_names": model.garment_names, "collar_indices": _collar(model)}
+    gt = {"garment_names": model.garment_names, "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt)
 
 
@@ -298,5 +298,5 @@ def hang_by_corner(garment: GarmentSpec, X_WG: np.ndarray, colliders: Colliders,
         state, pinches = res.state, res.pinches
         slipped = slipped or any(res.slipped)
     gt = {"corner_index": corner, "pinched_indices": pinch.indices, "slipped": slipped,
-          "collar_indices": _collar(model)}
+          "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt, pinches)

@@ -26,7 +26,7 @@ from systems.cloth.colliders import Colliders, signed_distance
 from systems.cloth.folding import fold_layout
 from systems.cloth.garments import GarmentSpec
 from systems.cloth.model import ClothModel, build_model
-from systems.cloth.scenes import Scene, _collar, _fold_radius, _fold_to_fit, _rot2
+from systems.cloth.scenes import Scene, collar_indices, fold_radius, fold_to_fit, rotation_2d
 from systems.cloth.solver import step
 from systems.cloth.state import ClothParams, ClothState
 from systems.cloth.validation import check_nonnegative, check_pose, check_positive
@@ -107,8 +107,8 @@ def _settle(model: ClothModel, state: ClothState, params: ClothParams, colliders
 def _folded(model: ClothModel, fit: Sequence[float], r: float, rng: np.random.Generator
             ) -> tuple[np.ndarray, np.ndarray]:
     """The garment's pattern folded in two across its longer side until it fits ``fit``
-    (x, y extents, m; `systems.cloth.scenes._fold_to_fit`), centred at 0."""
-    xy, z = _fold_to_fit(model.mesh.uv.copy(), np.zeros(model.n_particles),
+    (x, y extents, m; `systems.cloth.scenes.fold_to_fit`), centred at 0."""
+    xy, z = fold_to_fit(model.mesh.uv.copy(), np.zeros(model.n_particles),
                          np.asarray(fit, dtype=float), r, rng)
     return xy - 0.5 * (xy.min(0) + xy.max(0)), z
 
@@ -152,13 +152,13 @@ def drop_into_drum(garment: GarmentSpec, colliders: Colliders, X_WS: np.ndarray,
     rng = np.random.default_rng(seed)
     params = params or ClothParams(self_collision=True)
     model = build_model([garment])
-    r = _fold_radius(model, params)
+    r = fold_radius(model, params)
     for _ in range(_DRUM_ATTEMPTS):
         # Pattern x across the drum (O's y), pattern y along its axis (O's x).
         xy, z = _folded(model, (1.2 * washer.drum_radius_m, 0.7 * washer.drum_depth_m), r,
                         rng)
         yaw = rng.uniform(-0.3, 0.3) + (np.pi if rng.uniform() < 0.5 else 0.0)
-        xy = xy @ _rot2(yaw).T
+        xy = xy @ rotation_2d(yaw).T
         ext = xy.max(0) - xy.min(0)
         slack = np.maximum(0.0, np.array([washer.drum_depth_m - 0.04 - ext[1],
                                           1.6 * washer.drum_radius_m - ext[0]]) / 2)
@@ -171,7 +171,7 @@ def drop_into_drum(garment: GarmentSpec, colliders: Colliders, X_WS: np.ndarray,
                         colliders, X_WS, settle_s, dt)
         if washer.inside_drum(state.positions).all():
             gt = {"garment": garment.name, "placement": "drum", "yaw_rad": float(yaw),
-                  "collar_indices": _collar(model)}
+                  "collar_indices": collar_indices(model)}
             return Scene(model, state, params, gt)
     raise ValueError(f"drop_into_drum: {garment.name} (seed {seed}) did not settle inside the "
                      f"drum in {_DRUM_ATTEMPTS} draws")
@@ -216,7 +216,7 @@ def hang_over_door_rim(garment: GarmentSpec, colliders: Colliders, X_WS: np.ndar
     rng = np.random.default_rng(seed)
     params = params or ClothParams(self_collision=True)
     model = build_model([garment])
-    r = _fold_radius(model, params)
+    r = fold_radius(model, params)
     width = 1.8 * washer.opening_radius_m
     clearance = 0.5 * float(model.thickness.max()) + 0.003
     for _ in range(_RIM_ATTEMPTS):
@@ -237,7 +237,7 @@ def hang_over_door_rim(garment: GarmentSpec, colliders: Colliders, X_WS: np.ndar
                 and p[:, 2].min() > -washer.opening_radius_m - _RIM_MAX_DROP_M
                 and washer.inside_drum(state.positions).mean() >= _RIM_MIN_SHARE):
             gt = {"garment": garment.name, "placement": "door_rim", "hang_m": float(hang),
-                  "outside_indices": outside, "collar_indices": _collar(model)}
+                  "outside_indices": outside, "collar_indices": collar_indices(model)}
             return Scene(model, state, params, gt)
     raise ValueError(f"hang_over_door_rim: {garment.name} (seed {seed}) slid off the lip in "
                      f"{_RIM_ATTEMPTS} draws")
@@ -263,12 +263,12 @@ def drop_on_floor(garment: GarmentSpec, colliders: Colliders, X_WS: np.ndarray,
     rng = np.random.default_rng(seed)
     params = params or ClothParams(self_collision=True)
     model = build_model([garment])
-    r = _fold_radius(model, params)
+    r = fold_radius(model, params)
     for _ in range(_FLOOR_ATTEMPTS):
         xy, z = _folded(model, np.sort(rng.uniform(0.18, 0.3, size=2))[::-1], r, rng)
         yaw = rng.uniform(-np.pi, np.pi)
         centre = np.asarray(center_xy_m, dtype=float) + rng.uniform(-1, 1, size=2) * spread_m
-        xy = xy @ _rot2(yaw).T
+        xy = xy @ rotation_2d(yaw).T
         lift = xy @ rng.uniform(-0.15, 0.15, size=2)  # so that it does not land flat
         height = floor_z_m + rng.uniform(0.05, 0.15) + lift - lift.min() + z
         positions = np.column_stack([xy + centre, height])
@@ -281,5 +281,5 @@ def drop_on_floor(garment: GarmentSpec, colliders: Colliders, X_WS: np.ndarray,
     state = _settle(model, ClothState.at_rest(model, positions), params, colliders, X_WS,
                     settle_s, dt)
     gt = {"garment": garment.name, "placement": "floor", "yaw_rad": float(yaw),
-          "center_xy_m": centre, "collar_indices": _collar(model)}
+          "center_xy_m": centre, "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt)

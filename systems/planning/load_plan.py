@@ -76,10 +76,12 @@ class LoadParams:
     # stands 0.55 m from the arm's base: farther out the wrist would hit the pedestal)
     entry_m: float = -0.12  # the tool centre on the axis past the door plane
     push_m: float = -0.20  # the push's end: deeper (the arm reaches to about -0.22) ...
-    push_down_m: float = 0.07  # ... and this far below the axis
-    push_tilt_deg: float = 25.0  # with the approach tilted down by this much
+    push_up_m: float = 0.08  # ... and this far above the axis: the garment's tail is drawn
+    # in over the lip before the release
+    push_tilt_deg: float = 15.0  # with the approach tilted up by this much
     sweep_back_m: float = 0.04  # after the release the sweep goes back this far from the entry
-    sweep_down_m: float = 0.10  # ... and in again this far below the axis
+    sweep_down_m: float = 0.10  # ... and in again this far below the axis, ...
+    sweep_tilt_deg: float = 25.0  # ... the approach tilted down by this much
     release_s: float = 1.0
     close_s: float = 0.8
     pull_entry_m: float = 0.02  # the drum correction reaches in past the door plane, ...
@@ -245,7 +247,7 @@ class LoadPlanner:
         closing = np.cross(u, into)
         p_door = drum.p_WO + params.pull_entry_m * into
         p_grasp = drum.p_WO + params.pull_depth_m * into + params.pull_radius_m * u
-        p_pull = drum.point(params.push_m, params.push_down_m)
+        p_pull = drum.point(params.push_m, params.sweep_down_m)
         w_open, w_closed = params.open_width_m, params.closed_width_m
         carry = self._carry_targets(q_start, drum.p_WO[2] + params.carry_above_drum_m, drum,
                                     params, w_open)
@@ -366,11 +368,12 @@ class LoadPlanner:
     @staticmethod
     def _entry_targets(drum: DrumAxis, params: LoadParams, closing: np.ndarray
                        ) -> list[ToolTarget]:
-        """From the pre-entry point: the entry along the axis, the push (tilting down), the
-        release, the sweep."""
+        """From the pre-entry point: the entry along the axis; the push deeper and up (tilting
+        up), which draws the garment's tail in over the lip; the release; the sweep, fingers
+        closed, back and in again low over the drum floor, pushing the load down and in."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
-        p_push = drum.point(params.push_m, params.push_down_m)
+        p_push = drum.point(params.push_m, -params.push_up_m)
         tilt = np.radians(params.push_tilt_deg)
         w = params.closed_width_m
         targets = [ToolTarget("entry", p, into, closing, w)
@@ -378,19 +381,24 @@ class LoadPlanner:
         push = line_points(p_in, p_push, params.cartesian_step_m)
         for k, p in enumerate(push, start=1):
             a = tilt * k / len(push)
-            approach = np.cos(a) * into + np.sin(a) * np.array([0.0, 0.0, -1.0])
+            approach = np.cos(a) * into + np.sin(a) * np.array([0.0, 0.0, 1.0])
             targets.append(ToolTarget("push", p, approach, closing, w))
         targets.append(ToolTarget("release", None, width_m=params.open_width_m,
                                   dwell_s=params.release_s))
-        # the sweep: fingers closed, back towards the door low over the drum floor and in
-        # again, pushing the load in (and with it the cloth still lying over the lip)
-        tilted = targets[-2].approach_W
+        def frame(approach: np.ndarray) -> RotationMatrix:
+            x = closing - (closing @ approach) * approach
+            x /= np.linalg.norm(x)
+            return RotationMatrix(np.column_stack([x, np.cross(approach, x), approach]))
+
+        a = np.radians(params.sweep_tilt_deg)
+        sweeping = np.cos(a) * into + np.sin(a) * np.array([0.0, 0.0, -1.0])
         p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
         p_deep = drum.point(params.push_m, params.sweep_down_m)
         targets.append(ToolTarget("sweep", None, width_m=w, dwell_s=params.close_s))
-        targets += [ToolTarget("sweep", p, tilted, closing, w)
-                    for p in line_points(p_push, p_back, params.cartesian_step_m)
-                    + line_points(p_back, p_deep, params.cartesian_step_m)]
+        targets += pose_path_targets("sweep", [p_push, p_back], frame(targets[-3].approach_W),
+                                     frame(sweeping), w, step_m=params.cartesian_step_m)
+        targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
+                                     frame(sweeping), w, step_m=params.cartesian_step_m)
         return targets
 
     @staticmethod

@@ -79,12 +79,14 @@ def test_the_load_releases_inside_the_drum_and_ends_at_the_inspection_pose(setup
     assert np.linalg.norm(lift_end[:2] - setup["floor"][:2]) < 0.2
 
 
-def test_the_push_goes_deeper_and_down_with_the_tool_tilted_down(setup):
+def test_the_push_goes_deeper_and_up_and_the_sweep_low_over_the_drum_floor(setup):
     plan, X_WO = setup["plan"], setup["X_WO"]
     phases = np.array(plan.phase_of_knot)
     entry = X_WO.inverse().multiply(plan.tool_points_W[phases == "entry"][-1])
     push = X_WO.inverse().multiply(plan.tool_points_W[phases == "push"][-1])
-    assert push[0] < entry[0] - 0.05 and push[2] < entry[2] - 0.05
+    sweep = X_WO.inverse().multiply(plan.tool_points_W[phases == "sweep"][-1])
+    assert push[0] < entry[0] - 0.05 and push[2] > entry[2] + 0.05  # deeper, higher
+    assert sweep[0] < entry[0] - 0.05 and sweep[2] < entry[2] - 0.08  # deeper, low
 
 
 def test_unreachable_and_upward_grasps_give_no_plan_with_the_reason(setup):
