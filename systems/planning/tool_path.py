@@ -24,7 +24,7 @@ from pydrake.systems.framework import Context
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.tool_ik import solve_tool_ik
 
-RETRY_RESTARTS = 6  # random restarts when the seeded IK solve of a path knot fails
+RETRY_RESTARTS = 6  # random restarts when the seeded IK solve of a path knot fails or jumps
 
 
 @dataclass(frozen=True)
@@ -72,6 +72,10 @@ class ArmPlanResult:
         return self.plan is not None
 
 
+def _jump(q: np.ndarray, q_previous: np.ndarray) -> float:
+    return float(np.max(np.abs(q - q_previous)))
+
+
 def line_points(p0: np.ndarray, p1: np.ndarray, step_m: float) -> list[np.ndarray]:
     """Points every ≤ ``step_m`` from ``p0`` (excluded) to ``p1`` (included)."""
     n = max(1, int(np.ceil(np.linalg.norm(p1 - p0) / step_m)))
@@ -108,8 +112,10 @@ def follow_tool_targets(
                                    closing_axis_W=target.closing_W,
                                    restarts=12 if target.free else 0,
                                    min_distance_m=min_distance_m)
-                if not ik.success and not target.free:  # the local solve from the seed
-                    # can stall near a joint limit: random restarts, nearest to the seed
+                if not target.free and (not ik.success or _jump(ik.q, knots[-1])
+                                        > speeds.max_step_rad):
+                    # the local solve from the seed can stall near a joint limit or slide
+                    # onto another branch: random restarts, the solution nearest the seed
                     ik = solve_tool_ik(plant, context, arm, tcp, p, target.approach_W,
                                        closing_axis_W=target.closing_W,
                                        restarts=RETRY_RESTARTS, min_distance_m=min_distance_m)
@@ -117,7 +123,7 @@ def follow_tool_targets(
                     return ArmPlanResult(None, f"{target.phase}: no IK solution for the tool "
                                                f"at {np.round(p, 3)} m ({ik.reason})")
                 q = ik.q
-                dq = float(np.max(np.abs(q - knots[-1])))
+                dq = _jump(q, knots[-1])
                 if not target.free and dq > speeds.max_step_rad:
                     return ArmPlanResult(None, f"{target.phase}: the arm would jump {dq:.2f} "
                                                "rad between neighbouring tool points (IK "
