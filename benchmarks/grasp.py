@@ -146,7 +146,7 @@ def summary(path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command")  # none: the summary of the saved results
     p = sub.add_parser("picks")
     p.add_argument("--methods", default="entropy,mgac,wrinkledness")
     p.add_argument("--start", type=int, default=0)

@@ -5,15 +5,15 @@
   ``--garments`` garments each (drawn from the pool with the episode's seed), run until the
   basket is empty or the time bound; each episode's metrics are appended to the JSON as it
   finishes, so a long run can be split (``--start``, ``--episodes``) and resumed.
-* ``inspection``: inspector accuracy on labelled renders
-  (``benchmarks.washer_inspection.inspector_accuracy``).
-* ``summary``: merges both into ``benchmarks/results/washer.json`` and prints the figures:
+* ``summary``: merges them, with the inspector accuracy on labelled renders that
+  ``benchmarks/washer_inspection.py`` wrote, into ``benchmarks/results/washer.json``, and
+  prints the figures:
   first-attempt complete / partial / fell rates (aim ≥ 80 % complete), the share of episodes
   with every garment in the drum (aim 100 %), inspector accuracy (aim ≥ 98 %), and the
   episodes' real-time factor (aim ≥ 1 on one core).
 
     .venv/bin/python benchmarks/washer.py episodes --episodes 5 --garments 8
-    .venv/bin/python benchmarks/washer.py inspection
+    .venv/bin/python benchmarks/washer_inspection.py --per-kind 5
     .venv/bin/python benchmarks/washer.py summary
 """
 
@@ -84,26 +84,18 @@ def summary(episode_files: list[Path], inspection_file: Path, out: Path) -> dict
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command")  # none: the summary of the saved results
     e = sub.add_parser("episodes")
     e.add_argument("--start", type=int, default=0)
     e.add_argument("--episodes", type=int, default=5)
     e.add_argument("--garments", type=int, default=8)
     e.add_argument("--method", default=DEFAULT_METHOD)
     e.add_argument("--file-tag", default="")
-    i = sub.add_parser("inspection")
-    i.add_argument("--cases-per-kind", type=int, default=10)
-    i.add_argument("--seed", type=int, default=0)
     sub.add_parser("summary")
     args = parser.parse_args()
     if args.command == "episodes":
         episodes(args.start, args.episodes, args.garments, args.method,
                  RESULTS / f"washer_episodes{args.file_tag}.json")
-    elif args.command == "inspection":
-        from washer_inspection import inspector_accuracy  # benchmarks/ is on sys.path
-        result = inspector_accuracy(args.cases_per_kind, args.seed)
-        (RESULTS / "washer_inspection.json").write_text(json.dumps(result, indent=1))
-        print(json.dumps(result.get("summary", result), indent=1))
     else:
         summary(sorted(RESULTS.glob("washer_episodes*.json")),
                 RESULTS / "washer_inspection.json", RESULTS / "washer.json")

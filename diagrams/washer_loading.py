@@ -41,7 +41,7 @@ from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
 from stations.station import make_station
 from systems.grasp import GraspSelector
-from systems.grasp.types import GraspResult
+from systems.grasp.types import METHODS, GraspResult
 from systems.inspection import DrumGeometry, DrumInspector, FloorInspector
 from systems.planning.load_plan import LoadPlanner
 from systems.planning.loading_sequencer import OUTCOMES, LoadingParams, LoadingSequencer
@@ -327,6 +327,8 @@ def summarize(episodes: list[dict]) -> dict:
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run washer-loading [--garments G] [--episodes K] [--seed N] [--method M]``."""
     method = options.option("method") or DEFAULT_METHOD
+    if method not in METHODS:
+        raise ValueError(f"--method {method!r}: washer-loading takes one of {', '.join(METHODS)}")
     meshcat = make_meshcat(camera_W=(-0.9, -1.3, 1.9), target_W=(0.35, 0.2, 0.5))
     if options.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)

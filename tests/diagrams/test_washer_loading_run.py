@@ -102,5 +102,9 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
                  str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "nope" in err
+    assert main(["run", "washer-loading", "--method", "nope", "--out", str(tmp_path)]) == 2
+    assert "--method 'nope'" in capsys.readouterr().err
+    assert main(["run", "washer-loading", "--garments", "9", "--out", str(tmp_path)]) == 2
+    assert "--garments 9" in capsys.readouterr().err
     assert main(["run", "unfolding", "--out", str(tmp_path)]) == 2
     assert "not built" in capsys.readouterr().err
