@@ -195,7 +195,8 @@ class LoadPlanner:
         if isinstance(targets, str):
             return ArmPlanResult(None, targets)
         over, rest = targets[0], targets[1:]
-        q_over = self._solve(over, q_start, restarts=12)
+        q_over = self._solve(over, q_start, restarts=12,
+                             min_distance_m=params.transit.clearance_m)
         if isinstance(q_over, str):
             return ArmPlanResult(None, f"to_grasp: {q_over}")
         plan = self._transit("to_grasp", q_start, q_over, params, pick.open_width_m)
