@@ -217,15 +217,7 @@ class LoadPlanner:
             if isinstance(step, str):
                 return ArmPlanResult(None, step)
             plan = step
-        plan = self._retreat(plan, params)
-        home = self._transit("to_home", plan.q_knots[-1], q_end, params, params.open_width_m)
-        if isinstance(home, str):
-            return ArmPlanResult(None, home)
-        plan = plan.then(home)
-        collision = self.first_collision(plan)
-        if collision is not None:
-            return ArmPlanResult(None, f"the finished plan collides between knots: {collision}")
-        return ArmPlanResult(plan)
+        return self._retreat_home_and_check(plan, params, q_end)
 
     def plan_pull_in(self, q_start: np.ndarray, p_item_W: np.ndarray, drum: DrumAxis,
                      params: LoadParams | None = None, q_end: np.ndarray | None = None
@@ -278,8 +270,15 @@ class LoadPlanner:
                             params.insertion_clearance_m)
         if isinstance(plan, str):
             return ArmPlanResult(None, plan)
+        return self._retreat_home_and_check(plan, params, q_end)
+
+    # -- pieces ------------------------------------------------------------------------------
+
+    def _retreat_home_and_check(self, plan: ArmPlan, params: LoadParams, q_end: np.ndarray
+                                ) -> ArmPlanResult:
+        """The retreat, the transit to ``q_end``, and the edge-by-edge check of the whole."""
         plan = self._retreat(plan, params)
-        home = self._transit("to_home", plan.q_knots[-1], q_end, params, w_open)
+        home = self._transit("to_home", plan.q_knots[-1], q_end, params, params.open_width_m)
         if isinstance(home, str):
             return ArmPlanResult(None, home)
         plan = plan.then(home)
@@ -287,8 +286,6 @@ class LoadPlanner:
         if collision is not None:
             return ArmPlanResult(None, f"the finished plan collides between knots: {collision}")
         return ArmPlanResult(plan)
-
-    # -- pieces ------------------------------------------------------------------------------
 
     def _solve(self, target: ToolTarget, q_seed: np.ndarray, *, restarts: int = 0,
                min_distance_m: float | None = None) -> np.ndarray | str:
