@@ -25,9 +25,9 @@ import cv2
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 from tqdm import tqdm
 
+from diagrams.arm_commands import connect_arm_commander
 from diagrams.camera_pictures import depth_to_colormap, label_to_colors
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
@@ -129,13 +129,7 @@ def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None =
     sequencer.planning_model = planning  # keeps the plant's owner alive with the system
     builder.Connect(selector.GetOutputPort("grasp_candidates"),
                     sequencer.GetInputPort("grasp_candidates"))
-    builder.Connect(station.GetOutputPort("arm.state_estimated"),
-                    sequencer.GetInputPort("arm_state"))
-    builder.Connect(sequencer.GetOutputPort("arm_position"), station.GetInputPort("arm.position"))
-    builder.Connect(sequencer.GetOutputPort("gripper_position"),
-                    station.GetInputPort("gripper.position"))
-    force = builder.AddNamedSystem("grip_force", ConstantVectorSource([GRIP_FORCE_LIMIT_N]))
-    builder.Connect(force.get_output_port(), station.GetInputPort("gripper.force_limit"))
+    connect_arm_commander(builder, station, sequencer, GRIP_FORCE_LIMIT_N)
     diagram = builder.Build()
     diagram.set_name("bin_picking")
     return diagram, station, selector, sequencer

@@ -27,9 +27,9 @@ import cv2
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 from tqdm import tqdm
 
+from diagrams.arm_commands import connect_arm_commander
 from diagrams.bin_picking import basket_pick_params, draw_grasps
 from diagrams.camera_pictures import write_camera_pictures
 from diagrams.replay import make_meshcat, save_replay, start_recording
@@ -172,13 +172,7 @@ def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
                     sequencer.GetInputPort("grasp_candidates"))
     builder.Connect(drum.GetOutputPort("drum_report"), sequencer.GetInputPort("drum_report"))
     builder.Connect(floor.GetOutputPort("floor_report"), sequencer.GetInputPort("floor_report"))
-    builder.Connect(station.GetOutputPort("arm.state_estimated"),
-                    sequencer.GetInputPort("arm_state"))
-    builder.Connect(sequencer.GetOutputPort("arm_position"), station.GetInputPort("arm.position"))
-    builder.Connect(sequencer.GetOutputPort("gripper_position"),
-                    station.GetInputPort("gripper.position"))
-    force = builder.AddNamedSystem("grip_force", ConstantVectorSource([GRIP_FORCE_LIMIT_N]))
-    builder.Connect(force.get_output_port(), station.GetInputPort("gripper.force_limit"))
+    connect_arm_commander(builder, station, sequencer, GRIP_FORCE_LIMIT_N)
     diagram = builder.Build()
     diagram.set_name("washer_loading")
     return diagram, {"station": station, "grasp_selector": selector, "drum_inspector": drum,
