@@ -54,13 +54,13 @@ def episodes(start: int, count: int, garments: int, method: str, path: Path) -> 
               f"{record['end_reason'][:60]}", flush=True)
 
 
-def summary(episode_files: list[Path], inspection_file: Path, out: Path) -> dict:
-    records = [r for f in episode_files if f.exists() for r in json.loads(f.read_text())]
+def figures_of(records: list[dict]) -> dict:
+    """The figures of a set of episode records."""
     total = summarize(records)
     attempts = total["attempts"]
     sim = sum(r["sim_time_s"] for r in records)
     wall = sum(r["wall_time_s"] for r in records)
-    figures = {
+    return {
         "episodes": len(records),
         "garments_per_episode": sorted({r["garments"] for r in records}),
         **total,
@@ -69,13 +69,31 @@ def summary(episode_files: list[Path], inspection_file: Path, out: Path) -> dict
         "episodes_all_loaded_share": round(total["episodes_all_loaded"] / len(records), 4)
         if records else None,
         "real_time_factor": round(sim / wall, 4) if wall else None,
+    }
+
+
+def summary(episode_files: list[Path], inspection_file: Path, out: Path) -> dict:
+    """The figures of the largest baskets measured (the paper's experiment has 8 garments),
+    with every basket size under ``by_garments``."""
+    records = [r for f in episode_files if f.exists() for r in json.loads(f.read_text())]
+    sizes = sorted({r["garments"] for r in records})
+    main_size = sizes[-1] if sizes else None
+    figures = {
+        **figures_of([r for r in records if r["garments"] == main_size]),
         "paper": {"attempts": 34, "complete": 18, "partial": 11, "fell": 5},
+        "by_garments": {str(g): figures_of([r for r in records if r["garments"] == g])
+                        for g in sizes},
     }
     if inspection_file.exists():
         figures["inspection"] = json.loads(inspection_file.read_text())
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=1))
-    print(json.dumps({k: v for k, v in figures.items() if k != "inspection"}, indent=1))
+    print(json.dumps({k: v for k, v in figures.items() if k not in ("inspection", "by_garments")},
+                     indent=1))
+    for g, f in figures["by_garments"].items():
+        print(f"{g} garments: {f['episodes']} episodes, first attempts complete/partial/fell "
+              f"{f['first_attempt_rates']}, all loaded {f['episodes_all_loaded_share']}, "
+              f"RTF {f['real_time_factor']}")
     if "inspection" in figures:
         print("inspection:", json.dumps(figures["inspection"].get("summary",
                                                                   figures["inspection"])))

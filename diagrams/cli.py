@@ -5,6 +5,15 @@
 
 ``laundry perceive METHOD INPUT [--out DIR] [--intrinsics fx,fy,cx,cy] [--camera-pose ...]``
 
+``laundry dataset collars --out DIR --images N --seed S [--subset blue_polo|others|mixed|all]``
+(rendered, annotated RGB-D images for the collar detector)
+
+``laundry train collars --data DIR --out MODEL [--feature-set both] [--sift-words 128]
+[--gdh-words 32]`` (the collar detector's model file)
+
+``laundry hardware-sim --scenario-file F [--scenario-name S] [--scenario-text YAML]
+[--duration T]`` (the simulated station behind the hardware LCM interface)
+
 Exit status 0 when the run completed (whatever the task's outcome), 2 with a one-line reason
 on bad input.
 """
@@ -63,8 +72,16 @@ def _parser() -> argparse.ArgumentParser:
     for name, kwargs in TASK_OPTIONS.items():
         run.add_argument(f"--{name}", default=None, **kwargs)
     perceive = commands.add_parser("perceive", help="run a perception method on a capture")
-    perceive.add_argument("method", choices=("wild", "grasp"))
-    perceive.add_argument("input", type=Path, help="PCD/PLY cloud or 16-bit depth PNG (mm)")
+    perceive.add_argument("method", choices=("wild", "grasp", "unfold", "collar"))
+    perceive.add_argument("input", type=Path, help="PCD/PLY cloud or 16-bit depth PNG (mm); "
+                          "collar: the colour image")
+    perceive.add_argument("depth", type=Path, nargs="?", default=None,
+                          help="collar: the 16-bit depth PNG (mm)")
+    perceive.add_argument("--model", type=Path, default=None,
+                          help="collar: the model file of `laundry train collars`")
+    perceive.add_argument("--color-to-depth", default=None,
+                          help="collar: s,tx,ty or sx,sy,tx,ty, depth (col, row) = s · colour "
+                               "(col, row) + t, when the colour image is not registered")
     perceive.add_argument("--out", type=Path, default=None, help="output folder "
                           "(out/perceive/METHOD/)")
     perceive.add_argument("--intrinsics", default=None, help="fx,fy,cx,cy for a depth PNG")
@@ -73,7 +90,40 @@ def _parser() -> argparse.ArgumentParser:
     perceive.add_argument("--camera-pose", default=None,
                           help="x,y,z,roll,pitch,yaw (m, deg) of the camera in a z-up world; "
                                "default 1.2 m above the origin looking down")
+    from diagrams.hardware_sim import add_arguments as add_hardware_sim_arguments
+
+    add_hardware_sim_arguments(commands.add_parser(
+        "hardware-sim", help="run the simulated station behind the hardware LCM interface "
+                             "(a stand-in for the robot)"))
+    _add_collar_commands(commands)
     return parser
+
+
+def _add_collar_commands(commands) -> None:
+    """``laundry dataset collars`` and ``laundry train collars`` (diagrams.collar_dataset)."""
+    dataset = commands.add_parser("dataset", help="render an annotated dataset")
+    dataset.add_argument("name", choices=("collars",))
+    dataset.add_argument("--out", type=Path, required=True, help="output folder")
+    dataset.add_argument("--images", type=int, default=30, help="images per subset")
+    dataset.add_argument("--seed", type=int, default=0)
+    dataset.add_argument("--subset", default="all",
+                         help="blue_polo, others, mixed or all (default)")
+    dataset.add_argument("--no-progress", action="store_true")
+    train = commands.add_parser("train", help="train a perception model on a dataset")
+    train.add_argument("name", choices=("collars",))
+    train.add_argument("--data", type=Path, required=True,
+                       help="a dataset folder of `laundry dataset collars` (or one subset's)")
+    train.add_argument("--out", type=Path, required=True, help="model file (.npz)")
+    train.add_argument("--feature-set", default="both", help="sift, gdh or both (default)")
+    train.add_argument("--sift-words", type=int, default=128)
+    train.add_argument("--gdh-words", type=int, default=32)
+    train.add_argument("--subset", default=None,
+                       help="subset to train on (default: blue_polo when the dataset has it)")
+    train.add_argument("--cloth-mask", action="store_true",
+                       help="train on the cloth only (the dataset's label masks; the model "
+                            "then needs a cloth mask at detection too)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--no-progress", action="store_true")
 
 
 def _extra_options(args: argparse.Namespace) -> tuple[tuple[str, str], ...]:
@@ -124,7 +174,25 @@ def main(argv: list[str] | None = None) -> int:
                                args.out or Path("out") / "perceive" / args.method,
                                camera_pose_text=args.camera_pose,
                                intrinsics_text=args.intrinsics,
-                               grasp_method=args.grasp_method)
+                               grasp_method=args.grasp_method, model_path=args.model,
+                               depth_path=args.depth,
+                               color_to_depth_text=args.color_to_depth)
+        elif args.command == "hardware-sim":
+            from diagrams.hardware_sim import run_command
+
+            metrics = run_command(args)
+        elif args.command == "dataset":
+            from diagrams.collar_dataset import generate_collars
+
+            metrics = generate_collars(args.out, args.images, args.seed, args.subset,
+                                       progress=not args.no_progress)
+        elif args.command == "train":
+            from diagrams.collar_dataset import train_collars
+
+            metrics = train_collars(args.data, args.out, feature_set=args.feature_set,
+                                    sift_words=args.sift_words, gdh_words=args.gdh_words,
+                                    subset=args.subset, cloth_mask=args.cloth_mask,
+                                    seed=args.seed, progress=not args.no_progress)
         else:
             metrics = run_task(args)
     except (UsageError, ScenarioError, FileNotFoundError, ValueError) as e:

@@ -207,16 +207,8 @@ def _densify(p: np.ndarray, step_m: float) -> np.ndarray:
 
 
 def _check_options(options: RunOptions) -> tuple[str, int]:
-    shape = options.option("shape", "rectangle")
-    if shape not in SHAPES:
-        raise ValueError(f"--shape {shape}: must be one of {', '.join(SHAPES)}")
-    raw = options.option("varsigma", "200")
-    try:
-        varsigma = int(raw)
-    except (TypeError, ValueError):
-        raise ValueError(f"--varsigma {raw}: must be an integer number of pixels") from None
-    if varsigma not in VARSIGMAS:
-        raise ValueError(f"--varsigma {varsigma}: must be 50 or 200 (the paper's ς values)")
+    shape = options.choice("shape", "rectangle", SHAPES)
+    varsigma = options.int_choice("varsigma", 200, VARSIGMAS)  # the paper's ς values
     if options.episodes != 1:
         raise ValueError(f"--episodes {options.episodes}: contour-tracing runs one episode")
     if options.garments is not None:

@@ -10,7 +10,16 @@ looking straight down) puts the capture in a world frame whose z is up. Writes
   input's grid; null for an unorganized cloud), or ``status``/``reason`` when there is
   nothing to iron; ``wild.png``, ``wrinkle_mask.png``, ``path.png``;
 * ``grasp`` → ``grasps: [{position_m, rotation_matrix, score, method}]`` (world frame), or
-  an empty list with ``status``/``reason``; ``entropy.png``, ``grasps.png``.
+  an empty list with ``status``/``reason``; ``entropy.png``, ``grasps.png``;
+* ``unfold`` → ``status`` ("ok", "already unfolded", "no garment" or "failed") and
+  ``reason``, ``pick_m``, ``place_m`` (world points), ``pick_px``, ``place_px`` ([row, col]
+  in the input's grid; null for an unorganized cloud; the place point may lie beyond the
+  image border), ``fold_edge_px`` and ``fold_edge_m`` (the fold edge's two endpoints), all
+  null when there is nothing to do; ``stages`` (the §3 stage booleans),
+  ``segmentation_method``, ``map`` (the same points in the height map's grid, the grid of
+  the pictures) and ``planning_time_s``; ``segmentation.png``, ``clusters.png``,
+  ``paths.png`` (the paper's Figs. 2–4 over the height map) and, for an image grid,
+  ``unfold.png`` (the outline, fold edge and pick → place arrow over the input image).
 """
 
 from __future__ import annotations
@@ -31,8 +40,11 @@ from systems.grasp.mgac import select_grasps_mgac
 from systems.grasp.types import METHODS as GRASP_METHODS
 from systems.grasp.wrinkledness import select_grasps_wrinkledness
 from systems.ironing.planner import plan_ironing
+from systems.unfolding.image_points import to_image_px
+from systems.unfolding.pictures import write_pictures
+from systems.unfolding.planner import UnfoldPlan, plan_unfold
 
-METHODS = ("wild", "grasp")
+METHODS = ("wild", "grasp", "unfold", "collar")
 DEFAULT_CAMERA_POSE = (0.0, 0.0, 1.2, 180.0, 0.0, 0.0)
 
 
@@ -189,16 +201,104 @@ def perceive_grasp(capture: Capture, out: Path, method: str = "entropy") -> dict
     return record
 
 
+def _points_or_none(points) -> list | None:
+    points = np.asarray(points, dtype=np.float64)
+    return points.tolist() if points.size and np.isfinite(points).all() else None
+
+
+def _image_px(capture: Capture, points_W) -> list | None:
+    """[row, col] (nearest pixel) of world points in the capture's image grid, or None."""
+    if capture.intrinsics is None or not np.isfinite(points_W).all():
+        return None
+    px = np.rint(to_image_px(points_W, capture.X_WC, capture.intrinsics))
+    return px.astype(int).tolist() if np.isfinite(px).all() else None
+
+
+def _unfold_overlay(capture: Capture, plan: UnfoldPlan) -> np.ndarray:
+    """The input image (colour, else depth in grey) with the plan's outline (red), fold edge
+    (cyan) and pick → place arrow (blue) projected onto it."""
+    if capture.colors is not None:
+        picture = np.ascontiguousarray(capture.colors[..., ::-1])
+    else:
+        z = capture.points_C[..., 2]
+        finite = np.isfinite(z)
+        lo, hi = (np.percentile(z[finite], [1, 99]) if finite.any() else (0.0, 1.0))
+        grey = np.clip((hi - np.nan_to_num(z, nan=hi)) / max(hi - lo, 1e-9), 0, 1)
+        picture = cv2.cvtColor((255 * grey).astype(np.uint8), cv2.COLOR_GRAY2BGR)
+
+    def xy(points_W):
+        rc = to_image_px(points_W, capture.X_WC, capture.intrinsics)
+        return np.rint(rc[:, ::-1]).astype(np.int32) if np.isfinite(rc).all() else None
+
+    if plan.frame is not None and len(plan.polygon_px):
+        outline = xy(plan.frame.to_world(plan.polygon_px))
+        if outline is not None:
+            cv2.polylines(picture, [outline], True, (0, 0, 230), 2, cv2.LINE_AA)
+    if plan.is_ok:
+        edge = xy(plan.fold_edge_W)
+        arrow = xy(np.array([plan.pick_W, plan.place_W]))
+        if edge is not None:
+            cv2.line(picture, tuple(edge[0]), tuple(edge[1]), (230, 230, 0), 3, cv2.LINE_AA)
+        if arrow is not None:
+            cv2.arrowedLine(picture, tuple(arrow[0]), tuple(arrow[1]), (255, 80, 0), 3,
+                            cv2.LINE_AA, tipLength=0.1)
+            cv2.circle(picture, tuple(arrow[0]), 5, (255, 80, 0), -1, cv2.LINE_AA)
+    return picture
+
+
+def perceive_unfold(capture: Capture, out: Path) -> dict:
+    """The unfolding planner (Estévez et al. §3) on the capture: one pick and place action
+    as ``result.json`` fields, and its pictures."""
+    grid_W = capture.points_W().reshape(capture.points_C.shape)
+    plan = plan_unfold(grid_W, colors=capture.colors)
+    ok = plan.is_ok
+    pixels = (_image_px(capture, np.array([plan.pick_W, plan.place_W, *plan.fold_edge_W]))
+              if ok and capture.organized else None)
+    result = {
+        "method": "unfold", "status": plan.status, "reason": plan.reason,
+        "pick_m": _points_or_none(plan.pick_W), "place_m": _points_or_none(plan.place_W),
+        "pick_px": pixels[0] if pixels else None,
+        "place_px": pixels[1] if pixels else None,
+        "fold_edge_px": pixels[2:] if pixels else None,
+        "fold_edge_m": _points_or_none(plan.fold_edge_W) if ok else None,
+        "stages": plan.stages, "segmentation_method": plan.method,
+        "map": {"cell_m": plan.frame.cell_m if plan.frame is not None else None,
+                "pick_px": _points_or_none(plan.pick_px),
+                "place_px": _points_or_none(plan.place_px),
+                "fold_edge_px": _points_or_none(plan.fold_edge_px) if ok else None},
+        "planning_time_s": plan.info.get("time_total_s"),
+    }
+    write_pictures(plan, out)
+    if capture.organized and capture.intrinsics is not None:
+        cv2.imwrite(str(out / "unfold.png"), _unfold_overlay(capture, plan))
+    return result
+
+
 def _finite_or_none(value) -> float | None:
     value = float(value)
     return value if np.isfinite(value) else None
 
 
 def perceive(method: str, input_path: Path, out: Path, *, camera_pose_text: str | None = None,
-             intrinsics_text: str | None = None, grasp_method: str | None = None) -> dict:
-    """Runs ``method`` on ``input_path`` and writes ``out/result.json``; returns the record."""
+             intrinsics_text: str | None = None, grasp_method: str | None = None,
+             model_path: Path | None = None, depth_path: Path | None = None,
+             color_to_depth_text: str | None = None) -> dict:
+    """Runs ``method`` on ``input_path`` (for ``collar``: the colour image, with
+    ``depth_path`` and ``model_path``) and writes ``out/result.json``; returns the record."""
     if method not in METHODS:
         raise ValueError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    if method == "collar":
+        from diagrams.perceive_collar import perceive_collar
+
+        if depth_path is None:
+            raise ValueError("perceive collar needs the depth image after the colour image")
+        return perceive_collar(model_path, input_path, depth_path, out,
+                               intrinsics_text=intrinsics_text,
+                               camera_pose_text=camera_pose_text,
+                               color_to_depth_text=color_to_depth_text)
+    if model_path is not None or depth_path is not None or color_to_depth_text is not None:
+        raise ValueError(f"a depth image, --model and --color-to-depth are for 'perceive "
+                         f"collar', not '{method}'")
     if grasp_method is not None and method != "grasp":
         raise ValueError(f"--method: only 'perceive grasp' takes a method, not '{method}'")
     pose = camera_pose(parse_floats(camera_pose_text, 6, "--camera-pose")
@@ -206,8 +306,12 @@ def perceive(method: str, input_path: Path, out: Path, *, camera_pose_text: str 
     intrinsics = parse_floats(intrinsics_text, 4, "--intrinsics") if intrinsics_text else None
     capture = load_capture(Path(input_path), pose, intrinsics)
     out.mkdir(parents=True, exist_ok=True)
-    record = (perceive_wild(capture, out) if method == "wild"
-              else perceive_grasp(capture, out, grasp_method or "entropy"))
+    if method == "wild":
+        record = perceive_wild(capture, out)
+    elif method == "unfold":
+        record = perceive_unfold(capture, out)
+    else:
+        record = perceive_grasp(capture, out, grasp_method or "entropy")
     record["input"] = str(input_path)
     (out / "result.json").write_text(json.dumps(record, indent=2) + "\n")
     return record

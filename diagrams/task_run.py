@@ -35,3 +35,25 @@ class RunOptions:
 
     def option(self, name: str, default: str | None = None) -> str | None:
         return dict(self.extra).get(name, default)
+
+    def choice(self, name: str, default: str, allowed) -> str:
+        """The ``--name`` option, which must be one of ``allowed`` (a ValueError naming the
+        option otherwise)."""
+        value = self.option(name, default)
+        if value not in allowed:
+            raise ValueError(f"--{name} {value}: must be one of "
+                             f"{', '.join(str(a) for a in allowed)}")
+        return value
+
+    def int_choice(self, name: str, default: int, allowed) -> int:
+        """The ``--name`` option as an integer, which must be one of ``allowed``."""
+        raw = self.option(name, str(default))
+        try:
+            value = int(raw)
+        except (TypeError, ValueError):
+            raise ValueError(f"--{name} {raw}: must be an integer, one of "
+                             f"{', '.join(str(a) for a in allowed)}") from None
+        if value not in allowed:
+            raise ValueError(f"--{name} {value}: must be one of "
+                             f"{', '.join(str(a) for a in allowed)}")
+        return value

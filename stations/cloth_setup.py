@@ -4,7 +4,9 @@
 (``systems.cloth.garments.GARMENTS``), how many, and where they start:
 
 * ``basket``: dropped into the laundry basket and settled (``drop_into_basket``);
-* ``table``: laid flat on the table with ``folds`` folds (``lay_flat``);
+* ``table``: laid flat on the table with ``folds`` folds (``lay_flat``), centred on the
+  table's ``garment_center`` frame if the scenario adds one (an ``add_frame`` directive),
+  else on its ``top_center``;
 * ``board``: flat on the ironing board with ``wrinkles`` ridges (``wrinkled_on_board``);
 * ``hanging``: held by one corner in the closed ``gripper`` (``hang_by_corner``);
 * ``drum``: dropped inside the washer's drum and settled (``drop_into_drum``);
@@ -183,7 +185,11 @@ def _generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Collid
     if len(specs) != 1:
         raise ValueError(f"garments: placement '{first.placement}' takes one garment")
     if first.placement == "table":
-        top = _frame_pose(plant, context, "table", "top_center").translation()
+        table = plant.GetModelInstanceByName("table") if plant.HasModelInstanceNamed(
+            "table") else None
+        frame = ("garment_center" if table is not None
+                 and plant.HasFrameNamed("garment_center", table) else "top_center")
+        top = _frame_pose(plant, context, "table", frame).translation()
         return lay_flat(specs[0], top[2], top[:2], folds=first.folds, seed=seed)
     if first.placement == "board":
         X_WB = _frame_pose(plant, context, "board", "top_center")
@@ -255,7 +261,7 @@ def add_cloth(builder: DiagramBuilder, scenario: Scenario, plant: MultibodyPlant
     cloth = builder.AddNamedSystem("cloth", ClothSystem(
         scene.model, scene.state, scene.params, scene_graph, grippers=grippers,
         iron=cloth_iron(plant, scene_graph), time_step=scenario.cloth_time_step,
-        initial_pinches=scene.pinches))
+        initial_pinches=scene.pinches, scene_truth=scene.ground_truth))
     builder.Connect(scene_graph.get_query_output_port(), cloth.GetInputPort("query_object"))
     builder.Connect(plant.get_contact_results_output_port(),
                     cloth.GetInputPort("contact_results"))

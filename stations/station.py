@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.geometry import Meshcat
+from pydrake.lcm import DrakeLcmInterface
 from pydrake.multibody.parsing import ModelDirectives, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -26,15 +27,23 @@ from stations.drivers import (
     apply_gripper_driver,
     apply_joint_position_driver,
 )
+from stations.hardware import HARDWARE_ONLY_PORTS, HardwareParams, make_hardware_station
 from stations.packages import make_parser
 from stations.scenario import DepthNoiseConfig, Scenario
 from stations.wrench import WeldReactionWrench, find_weld_to
 
 SIM_ONLY_PORTS = ("body_poses", "query_object", "contact_results", "plant_state")
+__all__ = ["HARDWARE_ONLY_PORTS", "SIM_ONLY_PORTS", "depth_noise_params", "hold_default_commands",
+           "make_station", "station_plant"]
 
 
 def make_station(
-    scenario: Scenario, meshcat: Meshcat | None = None, *, hardware: bool = False
+    scenario: Scenario,
+    meshcat: Meshcat | None = None,
+    *,
+    hardware: bool = False,
+    lcm: DrakeLcmInterface | None = None,
+    hardware_params: HardwareParams | None = None,
 ) -> Diagram:
     """The station of ``scenario`` as a ``Diagram`` named ``station``.
 
@@ -54,13 +63,16 @@ def make_station(
     algorithms): ``body_poses``, ``query_object``, ``contact_results``, ``plant_state``, and
     with garments ``cloth.positions``, ``cloth.attached``, ``cloth.ground_truth``.
 
-    ``hardware=True`` is the hardware-mode issue's work and raises NotImplementedError.
+    ``hardware=True`` returns the same real ports (none of the simulation-only ones) served
+    by LCM interface systems and nothing simulated, plus the hardware-only
+    ``hardware_status`` (``stations.hardware.make_hardware_station``): ``lcm`` then replaces
+    every bus of the scenario (in-process tests), ``hardware_params`` sets rates and
+    timeouts. Both are errors without ``hardware=True``.
     """
     if hardware:
-        raise NotImplementedError(
-            "make_station(hardware=True): hardware mode (the same diagrams against LCM "
-            "driver interfaces) is not built yet"
-        )
+        return make_hardware_station(scenario, meshcat, lcm=lcm, params=hardware_params)
+    if lcm is not None or hardware_params is not None:
+        raise ValueError("make_station: lcm and hardware_params apply to hardware=True only")
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     models = ProcessModelDirectives(

@@ -3,7 +3,7 @@
 #
 # World frame: origin on the floor under the arm's base, +x toward the table, +z up.
 default: &default
-  simulation_duration: 4.0
+  simulation_duration: 40.0  # upper bound: an episode ends when the garment is flat or after 3 actions
   plant_config:
     time_step: 0.002
     contact_model: point
@@ -30,7 +30,14 @@ default: &default
     - add_weld:
         parent: world
         child: table::__model__
-        X_PC: {translation: [0.75, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+        # 0.56 m out, not further: the arm reaches straight down to the table top only within
+        # about 0.70 m of its base axis (an IK reach map), and the garment lies at the middle.
+        X_PC: {translation: [0.56, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+    # The garment lies 12 cm nearer the arm than the table's middle, so that the place points
+    # of its folds (mirrored beyond its outline) stay within the arm's reach.
+    - add_frame:
+        name: table::garment_center
+        X_PF: {base_frame: table::top_center, translation: [0.0, 0.12, 0.0]}
     # An arm never collides with itself or the tool it carries.
     - add_collision_filter_group:
         name: arm_and_gripper
@@ -54,7 +61,7 @@ default: &default
       renderer_name: vtk
       X_PB:
         base_frame: world
-        translation: [0.75, 0.0, 1.95]
+        translation: [0.56, 0.0, 1.95]
         rotation: !Rpy {deg: [180, 0, 90]}
   depth_noise:
     overhead_camera: {sensor: asus_xtion}

@@ -213,7 +213,7 @@ palm.""")
 def hanging_gripper() -> Model:
     return parallel_gripper(
         "hanging_gripper", stroke_per_finger=0.05, body_size=(0.16, 0.055, 0.07),
-        finger_length=0.08, finger_width=0.02, body_mass=0.7, finger_mass=0.1,
+        finger_length=0.08, finger_width=0.05, body_mass=0.7, finger_mass=0.1,
         color=(0.2, 0.25, 0.4, 1.0), comment="""
 Osawa 2014 "hanging hand": parallel gripper with a 100 mm maximum stroke (each finger 0 - 0.05 m,
 Schunk WSG joint names and signs), 0.9 kg. Mounted on `fingertip_rotator::tool_mount`.

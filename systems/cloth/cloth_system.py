@@ -138,6 +138,7 @@ class ClothSystem(LeafSystem):
         iron: ClothIron | None = None,
         time_step: float = 0.01,
         initial_pinches: tuple[Pinch, ...] = (),
+        scene_truth: dict | None = None,
         name: str = "cloth",
     ):
         super().__init__()
@@ -146,6 +147,7 @@ class ClothSystem(LeafSystem):
         self.set_name(name)
         self._model, self._params, self._dt = model, params, float(time_step)
         self._grippers, self._iron = grippers, iron
+        self._scene_truth = dict(scene_truth or {})
         self._scene = colliders_from_scene_graph(scene_graph.model_inspector())
         self._shells, self._source_id, self._geometry_ids = self._register(scene_graph, name)
 
@@ -218,6 +220,12 @@ class ClothSystem(LeafSystem):
     @property
     def shells(self) -> tuple[GarmentShell, ...]:
         return self._shells
+
+    @property
+    def scene_truth(self) -> dict:
+        """The generated scene's ground truth (`systems.cloth.scenes.Scene.ground_truth`:
+        e.g. ``layers`` and ``fold_edges_W`` of a folded garment), for scoring only."""
+        return self._scene_truth
 
     def render_label(self, garment: int) -> int:
         return CLOTH_LABEL_BASE + garment

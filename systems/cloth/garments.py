@@ -151,6 +151,16 @@ GARMENTS: dict[str, GarmentSpec] = {g.name: g for g in (
                 0.025, layers=2),
     GarmentSpec("polo", "polo", (0.54, 0.74), fab.COTTON_PIQUE, (0.10, 0.25, 0.60, 1.0),
                 0.025, layers=2),
+    # Other polos (the collar detector's "others" subset, Ramisa 2012 §III): other colours
+    # and sizes; the neckline and collar scale with the chest width.
+    GarmentSpec("polo_red", "polo", (0.50, 0.70), fab.COTTON_PIQUE, (0.75, 0.12, 0.12, 1.0),
+                0.025, layers=2),
+    GarmentSpec("polo_white", "polo", (0.58, 0.78), fab.COTTON_PIQUE, (0.90, 0.90, 0.88, 1.0),
+                0.025, layers=2),
+    GarmentSpec("polo_green_small", "polo", (0.46, 0.64), fab.COTTON_PIQUE,
+                (0.15, 0.50, 0.25, 1.0), 0.025, layers=2),
+    GarmentSpec("polo_yellow_large", "polo", (0.62, 0.80), fab.COTTON_PIQUE,
+                (0.90, 0.75, 0.20, 1.0), 0.025, layers=2),
     GarmentSpec("trousers", "trousers", (0.42, 1.02), fab.DENIM, (0.15, 0.22, 0.40, 1.0),
                 0.03, layers=2),
     GarmentSpec("skirt", "skirt", (0.56, 0.55), fab.WOOL_RAYON, (0.35, 0.35, 0.35, 1.0),

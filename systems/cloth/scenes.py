@@ -10,6 +10,7 @@ take the surface height instead.
   height and width (ground truth: per-particle wrinkle id and a raster wrinkle mask);
 * `drop_into_basket`: G garments folded to fit, dropped into the basket and settled;
 * `hang_by_corner`: a garment hanging from a gripper by one corner.
+* `drop_on_table`: garments folded, buckled (crumpled) and dropped onto a table, settled.
 
 Every scene's ground truth also names the collar particles (``collar_indices``).
 """
@@ -23,7 +24,7 @@ import numpy as np
 from scipy.interpolate import LinearNDInterpolator
 from scipy.spatial import cKDTree
 
-from systems.cloth.colliders import Colliders
+from systems.cloth.colliders import Colliders, signed_distance
 from systems.cloth.constraints import dihedral_angles
 from systems.cloth.folding import fold_layout
 from systems.cloth.garments import GarmentSpec
@@ -270,6 +271,10 @@ def hang_by_corner(garment: GarmentSpec, X_WG: np.ndarray, colliders: Colliders,
     """A garment held by one corner in a closed gripper at X_WG (`systems.cloth.grasp`
     frame conventions), hanging in the gripper's x–z plane, settled for ``settle_s``.
 
+    The corner is pushed in to the top of the pad region (half a particle spacing below
+    it), so the pads pinch the whole wedge of cloth between them, not a single particle: the
+    piece hangs from a patch and stays in the pad plane instead of turning about a point.
+
     The corner is the boundary particle farthest along a random diagonal of the pattern.
     Ground truth: ``corner_index``, ``pinched_indices``, ``slipped`` (during settling).
     """
@@ -286,7 +291,8 @@ def hang_by_corner(garment: GarmentSpec, X_WG: np.ndarray, colliders: Colliders,
     down /= np.linalg.norm(down)
     across = np.array([-down[1], down[0]])
     rel = uv - uv[corner]
-    z_top = 0.5 * (gripper.pad_clearance_m + gripper.pad_length_m)
+    z_top = max(gripper.pad_length_m - 0.5 * garment.spacing_m,
+                0.5 * (gripper.pad_clearance_m + gripper.pad_length_m))
     p_G = np.column_stack([rel @ across, np.zeros(len(uv)), z_top - rel @ down])
     positions = p_G @ X_WG[:3, :3].T + X_WG[:3, 3]
     state = ClothState.at_rest(model, positions)
@@ -300,3 +306,119 @@ def hang_by_corner(garment: GarmentSpec, X_WG: np.ndarray, colliders: Colliders,
     gt = {"corner_index": corner, "pinched_indices": pinch.indices, "slipped": slipped,
           "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt, pinches)
+
+
+def buckle_layout(xy: np.ndarray, z: np.ndarray, direction: np.ndarray, compression: float,
+                  wavelength_m: float, phase: float) -> tuple[np.ndarray, np.ndarray]:
+    """A layout pushed together along ``direction`` to ``compression`` of its extent there,
+    the slack taken up by a sinusoidal wave across it (a crumpled sheet's buckling): the
+    coordinate s along the direction becomes c·s and the height gains A·sin(2π c s / λ + φ)
+    with A = (λ / π)·√(1/c − 1), the amplitude whose arc length (to second order in A/λ)
+    is the pattern's own, so that the stretch constraints start near rest."""
+    if not 0.0 < compression <= 1.0:
+        raise ValueError(f"compression must be in (0, 1], got {compression!r}")
+    check_nonnegative("wavelength_m", wavelength_m)
+    d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    s = xy @ d
+    centre = 0.5 * (s.min() + s.max())
+    s_new = centre + compression * (s - centre)
+    amplitude = wavelength_m / np.pi * np.sqrt(1.0 / compression - 1.0)
+    wave = amplitude * np.sin(2.0 * np.pi * (s_new - centre) / max(wavelength_m, 1e-9) + phase)
+    return xy + (s_new - s)[:, None] * d, z + wave
+
+
+_TABLE_DROP_ATTEMPTS = 6
+# D of the table drop's self-collision: with the default 4 mm, the lower garments' edges of a
+# pile slip through the upper ones' coarse triangles on impact (edge–edge crossings are not
+# caught) and show through them in renders; 8 mm keeps piles clean at the same cost.
+TABLE_DROP_LAYER_GAP_M = 0.008
+
+
+def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: np.ndarray,
+                  surface_z_m: float, center_xy_m: Sequence[float], seed: int = 0,
+                  spread_m: float = 0.1, max_folds: int = 2,
+                  drop_order: Sequence[int] | None = None, settle_s: float = 1.0,
+                  dt: float = 0.01, params: ClothParams | None = None) -> Scene:
+    """Garments crumpled and dropped one above the other onto a surface at ``surface_z_m``
+    (a table) around ``center_xy_m``, and settled with self-collision against
+    ``colliders``: the wrinkled, folded and overlapping shirts of a collar detector's
+    dataset (Ramisa et al. 2012, "large variations in pose").
+
+    Per garment, in ``drop_order`` (a permutation of the garments' indices; default the
+    list's order; later ones land on top): 0 … ``max_folds`` folds over random
+    lines near its middle (`fold_layout`); buckled twice (`buckle_layout`: compressed to
+    65–90 % along a random direction, then along a crossing one, wavelengths 6–16 cm); a
+    random yaw; tilted by up to ±0.15 rad so that it does not land flat; released 2–8 cm
+    above whatever lies below it, shifted by up to ``spread_m`` each way. A draw whose
+    layout would start inside a collider is drawn again (up to 6 times). The default solver
+    parameters keep layers ``TABLE_DROP_LAYER_GAP_M`` apart.
+
+    Ground truth: ``garment_names``, ``collar_indices`` (every polo's collar particles),
+    per garment ``folds``, ``yaw_rad``, ``compression`` (the two factors), ``center_xy_m``.
+
+    Raises:
+        ValueError: bad arguments, or no draw clear of the colliders.
+    """
+    if not garments:
+        raise ValueError("drop_on_table needs at least one garment")
+    check_nonnegative("settle_s", settle_s)
+    check_nonnegative("spread_m", spread_m)
+    check_int_at_least("max_folds", max_folds, 0)
+    order = list(range(len(garments))) if drop_order is None else [int(k) for k in drop_order]
+    if sorted(order) != list(range(len(garments))):
+        raise ValueError(f"drop_order must be a permutation of 0 … {len(garments) - 1}, got "
+                         f"{list(drop_order)!r}")
+    rng = np.random.default_rng(seed)
+    params = params or ClothParams(self_collision=True,
+                                   self_collision_distance_m=TABLE_DROP_LAYER_GAP_M)
+    model = build_model(list(garments))
+    r = fold_radius(model, params)
+    centre = np.asarray(center_xy_m, dtype=float).reshape(2)
+    for _ in range(_TABLE_DROP_ATTEMPTS):
+        positions = np.zeros((model.n_particles, 3))
+        record: dict[str, list] = {k: [None] * len(garments)
+                                   for k in ("folds", "yaw_rad", "compression", "center_xy_m")}
+        top = surface_z_m
+        for g in order:
+            sl = model.garment_slice(g)
+            xy = model.mesh.uv[sl].copy()
+            z = np.zeros(len(xy))
+            folds = int(rng.integers(0, max_folds + 1))
+            for _fold in range(folds):
+                a = rng.uniform(-np.pi, np.pi)
+                normal = np.array([np.cos(a), np.sin(a)])
+                lo, hi = xy.min(0), xy.max(0)
+                point = 0.5 * (lo + hi) + rng.uniform(-0.2, 0.2, size=2) * (hi - lo)
+                xy, z, _ = fold_layout(xy, z, point, normal, r)
+            a = rng.uniform(0.0, np.pi)
+            factors = []
+            for turn in (0.0, rng.uniform(0.35, 0.65) * np.pi):
+                c = float(rng.uniform(0.65, 0.9))
+                xy, z = buckle_layout(xy, z, np.array([np.cos(a + turn), np.sin(a + turn)]), c,
+                                      float(rng.uniform(0.06, 0.16)),
+                                      float(rng.uniform(0, 2 * np.pi)))
+                factors.append(c)
+            yaw = float(rng.uniform(-np.pi, np.pi))
+            xy = (xy - 0.5 * (xy.min(0) + xy.max(0))) @ rotation_2d(yaw).T
+            lift = xy @ rng.uniform(-0.15, 0.15, size=2)
+            z = z - z.min() + lift - lift.min()
+            shift = centre + rng.uniform(-1.0, 1.0, size=2) * spread_m
+            base = top + 0.5 * float(model.thickness[sl].max()) + rng.uniform(0.02, 0.08)
+            positions[sl] = np.column_stack([xy + shift, base + z])
+            top = float(positions[sl, 2].max()) + 2.0 * r
+            record["folds"][g] = folds
+            record["yaw_rad"][g] = yaw
+            record["compression"][g] = factors
+            record["center_xy_m"][g] = shift
+        if signed_distance(colliders, X_WS, positions).min() > float(model.thickness.max()):
+            break
+    else:
+        raise ValueError(f"drop_on_table: no layout of {', '.join(model.garment_names)} "
+                         f"(seed {seed}) clear of the colliders in {_TABLE_DROP_ATTEMPTS} draws")
+    state = ClothState.at_rest(model, positions)
+    for _ in range(round(settle_s / dt)):
+        state = step(model, state, params, colliders, X_WS, dt).state
+    state = replace(state, step_count=0, time_s=0.0)
+    gt = {"garment_names": model.garment_names, "collar_indices": collar_indices(model),
+          "drop_order": order, **record}
+    return Scene(model, state, params, gt)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -17,9 +19,16 @@ from pydrake.systems.sensors import (
 )
 
 from systems.grasp.cloud import CameraIntrinsics, depth_to_points
+from systems.grasp.collar_method import select_grasps_collar
 from systems.grasp.entropy_method import EntropyGraspParams, select_grasps_entropy
 from systems.grasp.mgac import MgacParams, select_grasps_mgac
-from systems.grasp.types import METHODS, STATUS_EMPTY_INPUT, GraspMaps, GraspResult
+from systems.grasp.types import (
+    COLLAR_METHOD,
+    SELECTOR_METHODS,
+    STATUS_EMPTY_INPUT,
+    GraspMaps,
+    GraspResult,
+)
 from systems.grasp.wrinkledness import WrinklednessParams, select_grasps_wrinkledness
 
 Params = EntropyGraspParams | MgacParams | WrinklednessParams
@@ -49,7 +58,7 @@ class GraspSelector(LeafSystem):
         - mask
         - labels
 
-    Inputs: ``rgb_image`` (``ImageRgba8U``; only read by ``method="mgac"``), ``depth_image``
+    Inputs: ``rgb_image`` (``ImageRgba8U``; only read by ``mgac`` and ``collar``), ``depth_image``
     (``ImageDepth32F``, metres; NaN, 0 and +inf are "no return"), ``X_WC`` (``RigidTransform``,
     the camera's pose in the world; if left unconnected, the ``X_WC`` given at construction).
     The intrinsics are given at construction.
@@ -57,11 +66,12 @@ class GraspSelector(LeafSystem):
     Outputs: ``grasp_candidates`` (``GraspResult``: the ranked ``GraspCandidate``\\ s in the
     world frame, or the empty result with its reason — an empty bin is not an error);
     ``entropy_map`` (``ImageDepth32F``: the method's score map — normalised weighted entropy,
-    wrinkledness / log n, or MGAC's SW-filter image in [0, 1]; NaN where not computed);
+    wrinkledness / log n, MGAC's SW-filter image in [0, 1], or the collar detector's
+    probability map; NaN where not computed);
     ``convexity_map`` (``ImageGrey8U``, 255 = convex point; entropy method only);
-    ``mask`` (``ImageGrey8U``, 255 = high-entropy area / garment clusters / cloth);
-    ``labels`` (``ImageLabel16I``: wrinkle or cluster id, 0 = none). All images have the
-    camera's size.
+    ``mask`` (``ImageGrey8U``, 255 = high-entropy area / garment clusters / cloth / collar
+    windows); ``labels`` (``ImageLabel16I``: wrinkle, cluster or collar-window id, 0 =
+    none). All images have the camera's size.
 
     Everything is computed once per input change, lazily, in one cache entry whose
     prerequisites are only the input ports the method reads; every output reads that entry.
@@ -76,28 +86,41 @@ class GraspSelector(LeafSystem):
         *,
         X_WC: RigidTransform | None = None,
         roi: tuple[int, int, int, int] | None = None,
+        collar_model_path: str | Path | None = None,
     ) -> None:
         """
         Args:
             camera_info: the depth (and registered colour) camera's intrinsics.
-            method: "entropy" (point-cloud paper), "mgac" (washer-loading paper) or
-                "wrinkledness" (Ramisa 2012 §II-D).
-            params: the method's parameter dataclass (default: the paper's values).
+            method: "entropy" (point-cloud paper), "mgac" (washer-loading paper),
+                "wrinkledness" (Ramisa 2012 §II-D) or "collar" (Ramisa 2012 whole: the
+                collar detector, ``systems.grasp.collar_method``).
+            params: the method's parameter dataclass (default: the paper's values; for
+                "collar" a ``systems.collar.DetectionParams`` replacing the model's own).
             X_WC: the camera pose used while the ``X_WC`` port is unconnected.
             roi: MGAC's basket region ``(row0, row1, col0, col1)`` in the image.
+            collar_model_path: "collar" only: the detector's model file (``laundry train
+                collars``), trained for this camera's focal length.
 
         Raises:
-            ValueError: unknown method, parameters of another method, bad intrinsics or ROI.
+            ValueError: unknown method, parameters of another method, bad intrinsics or ROI;
+                for "collar", no model path, a missing or unusable model file (named), or a
+                model trained for another focal length.
         """
         super().__init__()
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        if method not in SELECTOR_METHODS:
+            raise ValueError(f"method must be one of {SELECTOR_METHODS}, got {method!r}")
         self._intrinsics = (
             camera_info if isinstance(camera_info, CameraIntrinsics)
             else CameraIntrinsics.from_camera_info(camera_info)
         )
+        if collar_model_path is not None and method != COLLAR_METHOD:
+            raise ValueError(f"collar_model_path is for method 'collar', not {method!r}")
+        self._detector = None
+        if method == COLLAR_METHOD:
+            self._detector = _collar_detector(collar_model_path, params, self._intrinsics)
+            params = self._detector.model.params.detection
         params = params if params is not None else _DEFAULT_PARAMS[method]()
-        if not isinstance(params, _PARAM_TYPES[method]):
+        if method != COLLAR_METHOD and not isinstance(params, _PARAM_TYPES[method]):
             raise ValueError(
                 f"params for method {method!r} must be {_PARAM_TYPES[method].__name__}, got "
                 f"{type(params).__name__}"
@@ -121,7 +144,7 @@ class GraspSelector(LeafSystem):
             "depth_image", AbstractValue.Make(ImageDepth32F(w, h))
         )
         self._pose = self.DeclareAbstractInputPort("X_WC", AbstractValue.Make(RigidTransform()))
-        reads = [self._depth, self._pose] + ([self._rgb] if method == "mgac" else [])
+        reads = [self._depth, self._pose] + ([self._rgb] if method in ("mgac", "collar") else [])
         empty = GraspResult.empty(method, STATUS_EMPTY_INPUT, "not computed")
         self._cache = self.DeclareCacheEntry(
             description="grasp selection",
@@ -179,6 +202,9 @@ class GraspSelector(LeafSystem):
             result = select_grasps_mgac(
                 rgb, depth, k, X_WC=X_WC, roi=self._roi, params=self._params
             )
+        elif self._method == COLLAR_METHOD:
+            rgb = self._rgb.Eval(context).data[:, :, :3]
+            result = select_grasps_collar(self._detector, rgb, depth, k, X_WC=X_WC)
         else:
             result = select_grasps_wrinkledness(depth, k, X_WC=X_WC, params=self._params)
         value.set_value(result)
@@ -214,3 +240,31 @@ class GraspSelector(LeafSystem):
     def _calc_labels(self, context: Context, value: AbstractValue) -> None:
         maps = self._maps(context)
         value.get_mutable_value().mutable_data[:, :, 0] = 0 if maps is None else maps.labels
+
+
+def _collar_detector(path: str | Path | None, params: object | None,
+                     intrinsics: CameraIntrinsics):
+    """The collar detector of ``method="collar"``, loaded from ``path`` (systems.collar is
+    imported here: it builds on this package's wrinkledness layer)."""
+    from systems.collar import CollarDetector, CollarModelError, DetectionParams
+
+    if path is None:
+        raise ValueError("GraspSelector(method='collar') needs collar_model_path: a model file "
+                         "written by `laundry train collars`")
+    try:
+        detector = CollarDetector.load(Path(path))
+    except CollarModelError as err:
+        raise ValueError(f"GraspSelector(method='collar'): collar_model_path {err}") from None
+    model = detector.model
+    if params is not None:
+        if not isinstance(params, DetectionParams):
+            raise ValueError("params for method 'collar' must be DetectionParams, got "
+                             f"{type(params).__name__}")
+        model = replace(model, params=replace(model.params, detection=params))
+        detector = CollarDetector(model)
+    focal = model.params.features.focal_px
+    if abs(focal - intrinsics.fx) > 0.05 * intrinsics.fx:
+        raise ValueError(f"GraspSelector(method='collar'): {path}: the model was trained for "
+                         f"a focal length of {focal:g} px, the camera has fx = "
+                         f"{intrinsics.fx:g} px (retrain it on this camera's images)")
+    return detector

@@ -8,7 +8,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-METHODS = ("entropy", "mgac", "wrinkledness")
+METHODS = ("entropy", "mgac", "wrinkledness")  # need nothing but the camera's images
+COLLAR_METHOD = "collar"  # Ramisa 2012 whole: needs a trained collar-detector model file
+SELECTOR_METHODS = (*METHODS, COLLAR_METHOD)  # every method of GraspSelector
 
 # Status codes of GraspResult (the reason text says more).
 STATUS_OK = "ok"
@@ -17,6 +19,7 @@ STATUS_NO_BIN = "no_bin"  # bin segmentation required but failed
 STATUS_FLAT = "flat"  # nothing rises above the reference plane (flat garment, empty bin)
 STATUS_NO_WRINKLE = "no_wrinkle"  # high-entropy areas, but no wrinkle curve
 STATUS_NO_CLUSTER = "no_cluster"  # MGAC found no garment cluster (of the minimum area)
+STATUS_NO_COLLAR = "no_collar"  # the collar detector found no collar window (with depth)
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,9 +49,9 @@ class GraspCandidate:
             raise ValueError("GraspCandidate: position_m and rotation_matrix must be finite")
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             raise ValueError("GraspCandidate: rotation_matrix is not a proper rotation")
-        if self.method not in METHODS:
+        if self.method not in SELECTOR_METHODS:
             raise ValueError(
-                f"GraspCandidate: method must be one of {METHODS}, got {self.method!r}"
+                f"GraspCandidate: method must be one of {SELECTOR_METHODS}, got {self.method!r}"
             )
         p.setflags(write=False)
         R.setflags(write=False)

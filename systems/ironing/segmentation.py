@@ -263,8 +263,8 @@ def _hsv_cone(hsv: np.ndarray) -> np.ndarray:
     return np.stack([hsv[:, 1] * np.cos(ang), hsv[:, 1] * np.sin(ang), hsv[:, 2]], axis=1)
 
 
-def _largest_euclidean_cluster(points: np.ndarray, eps: float, min_points: int,
-                               voxel_m: float) -> np.ndarray:
+def largest_euclidean_cluster(points: np.ndarray, eps: float, min_points: int,
+                              voxel_m: float) -> np.ndarray:
     """Indices of the largest Euclidean cluster (Open3D DBSCAN at distance ``eps``).
 
     With ``voxel_m`` > 0 the clustering runs on the centroids of the occupied voxels (each
@@ -339,8 +339,8 @@ def segment_garment(cloud_W: o3d.geometry.PointCloud | np.ndarray | CloudArrays,
         return GarmentSegmentation.empty(
             f"no garment: {len(garment)} garment points < min_garment_points = "
             f"{params.min_garment_points}", board, **info)
-    keep = _largest_euclidean_cluster(pts[garment], params.cluster_eps_m,
-                                      params.cluster_min_points, params.cluster_voxel_m)
+    keep = largest_euclidean_cluster(pts[garment], params.cluster_eps_m,
+                                     params.cluster_min_points, params.cluster_voxel_m)
     garment = garment[keep]
     info["n_garment"] = len(garment)
     if len(garment) < params.min_garment_points:

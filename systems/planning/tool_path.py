@@ -35,7 +35,8 @@ class ToolTarget:
     ``approach_W`` the tool's +z, ``closing_W`` its closing axis (+x, up to sign);
     ``width_m`` the finger width commanded while moving into the knot; ``free`` marks a
     joint-space move from wherever the arm is (it may change IK branch and is solved with
-    random restarts).
+    random restarts); ``tilt_tolerance_rad`` how far the tool may turn from those axes (None:
+    `solve_tool_ik`'s default, 2°).
     """
 
     phase: str
@@ -45,6 +46,7 @@ class ToolTarget:
     width_m: float = 0.0
     dwell_s: float = 0.0
     free: bool = False
+    tilt_tolerance_rad: float | None = None
 
 
 @dataclass(frozen=True)
@@ -108,17 +110,20 @@ def follow_tool_targets(
             else:
                 p = np.asarray(target.p_WT, dtype=float)
                 plant.SetPositions(context, arm, knots[-1])
+                tilt = {} if target.tilt_tolerance_rad is None else {
+                    "angle_tolerance_rad": target.tilt_tolerance_rad}
                 ik = solve_tool_ik(plant, context, arm, tcp, p, target.approach_W,
                                    closing_axis_W=target.closing_W,
                                    restarts=12 if target.free else 0,
-                                   min_distance_m=min_distance_m)
+                                   min_distance_m=min_distance_m, **tilt)
                 if not target.free and (not ik.success or _jump(ik.q, knots[-1])
                                         > speeds.max_step_rad):
                     # the local solve from the seed can stall near a joint limit or slide
                     # onto another branch: random restarts, the solution nearest the seed
                     ik = solve_tool_ik(plant, context, arm, tcp, p, target.approach_W,
                                        closing_axis_W=target.closing_W,
-                                       restarts=RETRY_RESTARTS, min_distance_m=min_distance_m)
+                                       restarts=RETRY_RESTARTS, min_distance_m=min_distance_m,
+                                       **tilt)
                 if not ik.success:
                     return ArmPlanResult(None, f"{target.phase}: no IK solution for the tool "
                                                f"at {np.round(p, 3)} m ({ik.reason})")

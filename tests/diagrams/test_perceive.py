@@ -7,6 +7,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import open3d as o3d
 import pytest
 
 from diagrams.cli import main
@@ -97,3 +98,67 @@ def test_bad_input_exits_2_with_one_line(argv, words, tmp_path, capsys, monkeypa
     status, err = _run(capsys, *argv)
     assert status == 2
     assert len(err.strip().splitlines()) == 1 and words in err
+
+
+def test_perceive_unfold_on_a_real_kinect_cloud(tmp_path, capsys):
+    """towel01_1_fold: a navy towel, its corner folded over, on a white table."""
+    from diagrams.perceive import DEFAULT_CAMERA_POSE, camera_pose
+    from systems.grasp.cloud import read_organized_pcd
+
+    capture = REAL / "towel01_1_fold.pcd"
+    status, err = _run(capsys, "unfold", capture, "--out", tmp_path)
+    assert status == 0, err
+    result = json.loads((tmp_path / "result.json").read_text())
+    assert result["method"] == "unfold"
+    assert result["status"] == "ok" and result["reason"] == ""
+    assert result["stages"] == {"segmentation": True, "clustering": True, "pick_place": True}
+    grid_C, rgb = read_organized_pcd(capture)
+    X = camera_pose(list(DEFAULT_CAMERA_POSE)).GetAsMatrix4()
+    # pick_px is [row, col] of the input grid: the cloud's point there is the pick point
+    # (on the towel's upper layer, navy), seen from the camera.
+    r, c = result["pick_px"]
+    assert 0 <= r < 480 and 0 <= c < 640
+    p_W = grid_C[r, c] @ X[:3, :3].T + X[:3, 3]
+    assert np.linalg.norm(p_W - result["pick_m"]) < 0.02
+    assert rgb[r, c].max() < 120
+    # The place point is off the towel: on the white table, or beyond the image border.
+    r, c = result["place_px"]
+    if 0 <= r < 480 and 0 <= c < 640:
+        assert rgb[r, c].min() > 150
+    assert np.array(result["fold_edge_px"]).shape == (2, 2)
+    assert np.array(result["fold_edge_m"]).shape == (2, 3)
+    for name in ("segmentation", "clusters", "paths", "unfold"):
+        picture = cv2.imread(str(tmp_path / f"{name}.png"))
+        assert picture is not None and picture.ndim == 3, name
+    assert cv2.imread(str(tmp_path / "unfold.png")).shape == (480, 640, 3)
+
+
+def test_perceive_unfold_on_an_unorganized_cloud_and_on_a_bare_table(tmp_path, capsys):
+    from diagrams.perceive import DEFAULT_CAMERA_POSE, camera_pose
+    from tests.systems.unfolding import scenes
+
+    scene = scenes.edge_flap()
+    X = camera_pose(list(DEFAULT_CAMERA_POSE)).GetAsMatrix4()
+    p_W = scene.grid_W.reshape(-1, 3)
+    p_W = p_W[np.isfinite(p_W).all(axis=1)]
+    ply = tmp_path / "flap.ply"
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector((p_W - X[:3, 3]) @ X[:3, :3]))
+    assert o3d.io.write_point_cloud(str(ply), cloud)
+    status, err = _run(capsys, "unfold", ply, "--out", tmp_path / "ply")
+    assert status == 0, err
+    result = json.loads((tmp_path / "ply" / "result.json").read_text())
+    assert result["status"] == "ok"
+    assert result["pick_px"] is None and result["place_px"] is None  # no image grid
+    assert np.linalg.norm(np.array(result["pick_m"])[:2] - scene.flap[2]) < 0.01
+    assert not (tmp_path / "ply" / "unfold.png").exists()
+    assert (tmp_path / "ply" / "paths.png").is_file()
+
+    png = tmp_path / "table.png"
+    cv2.imwrite(str(png), np.full((120, 160), 1000, dtype=np.uint16))
+    status, err = _run(capsys, "unfold", png, "--intrinsics", "140,140,79.5,59.5",
+                       "--out", tmp_path / "table")
+    assert status == 0, err
+    result = json.loads((tmp_path / "table" / "result.json").read_text())
+    assert result["status"] == "no garment" and result["reason"]
+    assert result["pick_m"] is None and result["pick_px"] is None
+    assert result["fold_edge_px"] is None

@@ -106,5 +106,3 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
     assert "--method 'nope'" in capsys.readouterr().err
     assert main(["run", "washer-loading", "--garments", "9", "--out", str(tmp_path)]) == 2
     assert "--garments 9" in capsys.readouterr().err
-    assert main(["run", "unfolding", "--out", str(tmp_path)]) == 2
-    assert "not built" in capsys.readouterr().err

@@ -189,8 +189,3 @@ def test_gripper_opens_to_its_command():
     simulator.AdvanceTo(1.0)
     width = station.GetOutputPort("gripper.state_measured").Eval(context)[0]
     assert width == pytest.approx(0.09, abs=2e-3)
-
-
-def test_hardware_mode_is_not_built_yet():
-    with pytest.raises(NotImplementedError, match="hardware"):
-        make_station(_scenario("washer_loading", cameras=False), hardware=True)

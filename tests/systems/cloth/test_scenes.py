@@ -74,6 +74,40 @@ def test_hang_by_corner_holds_a_towel_corner_highest():
     assert z.min() < 1.5 - 0.6, "hangs along its diagonal (0.71 m)"
 
 
+def test_hang_by_corner_pinches_a_patch_and_hangs_in_the_pad_plane():
+    """The corner goes deep between the pads, so a wedge of cloth is pinched (not one
+    particle, or a vertical pair of them, about which the piece would turn): after the hand
+    swings 10 cm sideways and back and the piece settles, it hangs in the pad plane again
+    (x–z of G, normal y). (With 20 mm pads the same piece hangs from two particles and
+    settles turned by 80° or more about them.)"""
+    from dataclasses import replace as dc_replace
+
+    from systems.cloth.grasp import GripperGeometry
+
+    colliders, X_WS = build(floor())
+    X_WG = pose((0.0, 0.0, 1.0))
+    hand = GripperGeometry(pad_width_m=0.05, pad_length_m=0.04, max_opening_m=0.1)
+    scene = hang_by_corner(GARMENTS["osawa_rectangle"], X_WG, colliders, X_WS, seed=0,
+                           gripper=hand, settle_s=0.1)
+    (pinch,) = scene.pinches
+    patch = scene.state.positions[pinch.indices]
+    assert len(patch) >= 3
+    assert np.linalg.svd(patch - patch.mean(0), compute_uv=False)[1] > 1e-3, "not a line"
+    rng = np.random.default_rng(1)
+    state = dc_replace(scene.state, positions=scene.state.positions
+                       + np.outer(rng.normal(0.0, 0.002, scene.model.n_particles), [0, 1, 0]))
+    pinches = scene.pinches
+    for k in range(900):
+        X = X_WG.copy()
+        X[0, 3] += 0.1 * np.sin(np.pi * min(k, 200) / 100)
+        result = step(scene.model, state, scene.params, colliders, X_WS, 0.01,
+                      pinches=pinches, X_WF=X[None])
+        state, pinches = result.state, result.pinches
+    x = state.positions
+    normal = np.linalg.svd(x - x.mean(0))[2][2]
+    assert abs(normal[1]) > np.cos(np.radians(5)), f"plane normal {normal.round(2)}"
+
+
 def test_polo_collar_ground_truth():
     scene = lay_flat(GARMENTS["polo"], TABLE_TOP_Z, (0.0, 0.0), seed=0)
     collar = scene.ground_truth["collar_indices"]

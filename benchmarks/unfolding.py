@@ -1,0 +1,96 @@
+"""Unfolding figures (issue #9), like the paper's Table 2 (5 garment categories × 20 trials,
+half single- and half double-folded; pick & place stage success 70.3 %) and beyond.
+
+* ``trials``: seeded episodes of the whole task diagram (``diagrams.unfolding``), each a
+  garment laid flat and folded by the cloth generator, perceived, picked and placed until
+  flat or ``MAX_ACTIONS``; each trial's metrics are appended to the JSON as it finishes, so a
+  long run can be split (``--start``, ``--trials``) and resumed.
+* ``summary``: merges them into ``benchmarks/results/unfolding.json`` and prints per-stage
+  success (segmentation, clustering, pick & place; aim ≥ 90 % pick & place), coverage after 1
+  and 2 actions (aim ≥ 0.95 after single-fold unfolding), and planning time per capture.
+
+    .venv/bin/python benchmarks/unfolding.py trials --trials 20
+    .venv/bin/python benchmarks/unfolding.py summary
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from diagrams.unfolding import GARMENTS, episode_scenario, run_episode, summarize
+from stations.scenario import load_scenario, scenario_file
+
+RESULTS = Path(__file__).resolve().parent / "results"
+SEED0 = 3000  # trial k of a category uses seed SEED0 + k
+
+
+def trial_folds(k: int, trials: int) -> int:
+    """The first half of a category's trials are single-folded, the rest double-folded."""
+    return 1 if k < (trials + 1) // 2 else 2
+
+
+def trials(start: int, count: int, total: int, categories: list[str], scenario_name: str,
+           path: Path) -> None:
+    done = json.loads(path.read_text()) if path.exists() else []
+    have = {(r["garment"], r["seed"]) for r in done}
+    scenario = load_scenario(filename=scenario_file("unfolding"), scenario_name=scenario_name)
+    for k in range(start, start + count):
+        for name in categories:
+            seed = SEED0 + k
+            kind = GARMENTS[name]
+            if (kind, seed) in have:
+                continue
+            record = run_episode(episode_scenario(scenario, name, trial_folds(k, total), seed))
+            record["category"] = name
+            done.append(record)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(done, indent=1))
+            print(f"{name} seed {seed} folds {record['folds']}: stages {record['stages']}, "
+                  f"coverage {record['coverage']}, {record['actions']} actions, "
+                  f"{record['end_reason'][:60]}", flush=True)
+
+
+def summary(files: list[Path], out: Path) -> dict:
+    records = [r for f in files if f.exists() for r in json.loads(f.read_text())]
+    figures = {
+        "all": summarize(records),
+        "single_fold": summarize([r for r in records if r["folds"] == 1]),
+        "double_fold": summarize([r for r in records if r["folds"] == 2]),
+        "by_category": {c: summarize([r for r in records if r.get("category") == c])
+                        for c in GARMENTS if any(r.get("category") == c for r in records)},
+        "paper": {"pick_place_stage_success": 0.703, "trials": 100},
+        "aims": {"pick_place_stage_success": 0.9, "coverage_after_single_fold": 0.95},
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(figures, indent=1))
+    print(json.dumps(figures, indent=1))
+    return figures
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command")  # none: the summary of the saved results
+    t = sub.add_parser("trials")
+    t.add_argument("--start", type=int, default=0)
+    t.add_argument("--trials", type=int, default=20, help="per category")
+    t.add_argument("--categories", default=",".join(GARMENTS))
+    t.add_argument("--scenario-name", default="default")
+    t.add_argument("--file-tag", default="")
+    sub.add_parser("summary")
+    args = parser.parse_args()
+    if args.command == "trials":
+        categories = [c for c in args.categories.split(",") if c]
+        unknown = [c for c in categories if c not in GARMENTS]
+        if unknown:
+            parser.error(f"--categories: unknown {', '.join(unknown)} (known: "
+                         f"{', '.join(GARMENTS)})")
+        trials(args.start, args.trials - args.start, args.trials, categories,
+               args.scenario_name, RESULTS / f"unfolding_trials{args.file_tag}.json")
+    else:
+        summary(sorted(RESULTS.glob("unfolding_trials*.json")), RESULTS / "unfolding.json")
+
+
+if __name__ == "__main__":
+    main()

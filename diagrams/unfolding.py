@@ -1,0 +1,309 @@
+"""The unfolding task diagram (Estévez et al. §3): perceive a folded garment on the table,
+pick the folded-over layer, place it mirrored about the fold edge, repeat until flat.
+
+``laundry run unfolding --garment towel|tshirt|trousers|polo|skirt --folds 1|2``
+
+``station (overhead Xtion) → UnfoldPlanner → UnfoldSequencer → station (arm, gripper)``.
+The garment is laid flat on the table and folded ``--folds`` times over random lines by the
+cloth generator; the sequencer perceives, picks and places, lets the cloth settle, and
+repeats until the planner says "already unfolded" or ``MAX_ACTIONS`` actions were made.
+
+**Scoring** (from the simulation's ground truth, never seen by the algorithms), for the
+first perception, as the paper's per-stage success (Tables 1–2):
+
+* ``segmentation``: the planner's garment mask and the garment's true top view overlap
+  with IoU ≥ ``SEGMENTATION_IOU``;
+* ``clustering``: at least ``CLUSTER_ON_FLAP`` of the highest region lies over cloth that
+  was folded over (a particle with ``layers`` ≥ 1 under it);
+* ``pick_place``: the pick point lies on the folded-over cloth (its nearest particle, within
+  ``PICK_TOLERANCE_M``, has ``layers`` ≥ 1) and the place point lies within
+  ``PLACE_TOLERANCE_M`` of where that particle goes when the last fold is undone (its mirror
+  about the true fold edge).
+
+``coverage`` (`systems.cloth.coverage`) is measured before the first action and after each
+one (when the cloth has settled for the next perception, or at the end).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram, DiagramBuilder
+
+from diagrams.arm_commands import connect_arm_commander
+from diagrams.camera_pictures import write_camera_pictures
+from diagrams.replay import make_meshcat, save_replay, start_recording
+from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
+from diagrams.task_run import RunOptions
+from stations.cameras import camera_info
+from stations.planning_model import make_planning_model
+from stations.scenario import GarmentConfig, Scenario
+from stations.station import make_station
+from systems.cloth.coverage import coverage, top_view_area_m2
+from systems.planning.unfold_sequencer import UnfoldSequencer, UnfoldStatus, UnfoldStep
+from systems.unfolding.depth_average import DepthAverager
+from systems.unfolding.pictures import write_pictures
+from systems.unfolding.planner import UnfoldPlan
+from systems.unfolding.unfold_planner_system import UnfoldPlanner
+
+CAMERA = "overhead_camera"
+GARMENTS = {"towel": "towel", "tshirt": "t_shirt", "trousers": "trousers", "polo": "polo",
+            "skirt": "skirt"}  # --garment name → cloth library garment
+FOLDS = (1, 2)
+MAX_ACTIONS = 3
+GRIP_FORCE_LIMIT_N = 40.0
+PERCEIVE_AT_S = 0.5
+DEPTH_FRAMES = 10  # frames averaged per perception (systems.unfolding.depth_average)
+SETTLE_S = 1.5
+POLL_S = 0.25
+SEGMENTATION_IOU = 0.8
+CLUSTER_ON_FLAP = 0.7
+PICK_TOLERANCE_M = 0.02
+PLACE_TOLERANCE_M = 0.05
+
+
+def table_top_z(scenario: Scenario) -> float:
+    model = make_planning_model(scenario)
+    plant = model.plant()
+    top = plant.GetFrameByName("top_center", plant.GetModelInstanceByName("table"))
+    return float(top.CalcPoseInWorld(plant.CreateDefaultContext()).translation()[2])
+
+
+def build_unfolding(scenario: Scenario, meshcat: Meshcat | None = None,
+                    max_actions: int = MAX_ACTIONS) -> tuple[Diagram, dict]:
+    """The task diagram and its systems (``station``, ``averager``, ``planner``,
+    ``sequencer``)."""
+    if CAMERA not in scenario.cameras:
+        raise ValueError(f"unfolding needs a camera named '{CAMERA}' in the scenario")
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
+    camera = scenario.cameras[CAMERA]
+    planner = builder.AddNamedSystem("unfold_planner", UnfoldPlanner(camera_info(camera)))
+    # The planner sees the mean of the last DEPTH_FRAMES camera frames taken while the arm
+    # waits (the garment lies still): the paper's multi-view reconstruction, simplest form.
+    averager = builder.AddNamedSystem("depth_averager", DepthAverager(
+        camera.width, camera.height, DEPTH_FRAMES, 1.0 / camera.fps, 0.5 / camera.fps,
+        is_still=lambda status: status.mode == "wait", still_model=UnfoldStatus()))
+    builder.Connect(station.GetOutputPort(f"{CAMERA}.depth_image"),
+                    averager.GetInputPort("depth_image"))
+    builder.Connect(averager.GetOutputPort("depth_image"), planner.GetInputPort("depth_image"))
+    builder.Connect(station.GetOutputPort(f"{CAMERA}.rgb_image"),
+                    planner.GetInputPort("rgb_image"))
+    builder.Connect(station.GetOutputPort(f"{CAMERA}.body_pose_in_world"),
+                    planner.GetInputPort("X_WC"))
+    planning = make_planning_model(scenario)
+    plant = planning.plant()
+    q_home = plant.GetPositions(plant.CreateDefaultContext(), plant.GetModelInstanceByName("arm"))
+    sequencer = builder.AddNamedSystem("unfold_sequencer", UnfoldSequencer(
+        plant, "arm", "grasp_center", "gripper", q_home, table_top_z(scenario),
+        perceive_at_s=max(PERCEIVE_AT_S, DEPTH_FRAMES / camera.fps), settle_s=SETTLE_S,
+        max_actions=max_actions))
+    sequencer.planning_model = planning  # keeps the plant's owner alive with the system
+    builder.Connect(planner.GetOutputPort("plan"), sequencer.GetInputPort("unfold_plan"))
+    builder.Connect(sequencer.GetOutputPort("status"), averager.GetInputPort("still"))
+    connect_arm_commander(builder, station, sequencer, GRIP_FORCE_LIMIT_N)
+    diagram = builder.Build()
+    diagram.set_name("unfolding")
+    return diagram, {"station": station, "averager": averager, "planner": planner,
+                     "sequencer": sequencer}
+
+
+# -- scoring ----------------------------------------------------------------------------------
+def _mirror(p_xy: np.ndarray, edge_W: np.ndarray) -> np.ndarray:
+    a, b = edge_W[0, :2], edge_W[1, :2]
+    t = (b - a) / np.linalg.norm(b - a)
+    d = p_xy - a
+    return a + 2 * (d @ t) * t - d
+
+
+def score_stages(plan: UnfoldPlan, positions: np.ndarray, triangles: np.ndarray,
+                 truth: dict) -> dict:
+    """The per-stage success of one perception against the ground truth (module
+    docstring)."""
+    layers = np.asarray(truth.get("layers", np.zeros(len(positions))))
+    out = {"segmentation": False, "clustering": False, "pick_place": False}
+    if plan.mask is None or plan.frame is None or not plan.segmentation:
+        return out
+    frame = plan.frame
+    rows, cols = plan.mask.shape
+    true_mask = np.zeros((rows, cols), np.uint8)
+    px, _ = frame.to_map(positions)  # (N, 2) [row, col]
+    cv2.fillPoly(true_mask, list(np.round(px[:, ::-1]).astype(np.int32)[triangles]), 1)
+    mine = plan.mask.astype(bool)
+    union = np.logical_or(mine, true_mask).sum()
+    out["segmentation"] = bool(union and np.logical_and(mine, true_mask).sum() / union
+                               >= SEGMENTATION_IOU)
+    if plan.labels is not None and plan.clustering and plan.highest_label:
+        flap_mask = np.zeros((rows, cols), np.uint8)
+        flap = layers[triangles].min(axis=1) >= 1
+        if flap.any():
+            cv2.fillPoly(flap_mask, list(np.round(px[:, ::-1]).astype(np.int32)
+                                         [triangles[flap]]), 1)
+        region = plan.labels == plan.highest_label
+        out["clustering"] = bool(region.any() and flap_mask[region].mean() >= CLUSTER_ON_FLAP)
+    edges = truth.get("fold_edges_W", [])
+    if plan.pick_place and len(edges) and np.all(np.isfinite(plan.pick_W)):
+        d = np.hypot(*(positions[:, :2] - plan.pick_W[:2]).T)
+        i = int(np.argmin(d))
+        on_flap = d[i] <= PICK_TOLERANCE_M and layers[i] >= 1
+        target = _mirror(positions[i, :2], np.asarray(edges[-1]))
+        out["pick_place"] = bool(on_flap and np.hypot(*(target - plan.place_W[:2]))
+                                 <= PLACE_TOLERANCE_M)
+    return out
+
+
+# -- an episode -------------------------------------------------------------------------------
+def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
+                out_dir: Path | None = None, progress: bool = False,
+                max_actions: int = MAX_ACTIONS) -> dict:
+    """Builds and simulates one unfolding episode; returns its metrics (and with ``out_dir``
+    writes the planner's pictures of every perception and the camera's view)."""
+    wall_start = time.perf_counter()
+    diagram, systems = build_unfolding(scenario, meshcat, max_actions)
+    station, sequencer = systems["station"], systems["sequencer"]
+    simulator = make_simulator(diagram, scenario)
+    context = simulator.get_mutable_context()
+    station_context = station.GetMyContextFromRoot(context)
+    seq_context = sequencer.GetMyContextFromRoot(context)
+    cloth = station.GetSubsystemByName("cloth")
+    model = cloth.model
+    simulator.Initialize()
+
+    def positions() -> np.ndarray:
+        return station.GetOutputPort("cloth.positions").Eval(station_context).reshape(-1, 3)
+
+    truth = cloth.scene_truth
+    initial = positions().copy()
+    limit = scenario.simulation_duration
+    coverages: list[float] = []
+    seen = 0
+    status: UnfoldStatus = sequencer.GetOutputPort("status").Eval(seq_context)
+    while status.mode != "done" and context.get_time() < limit:
+        simulator.AdvanceTo(min(limit, context.get_time() + POLL_S))
+        status = sequencer.GetOutputPort("status").Eval(seq_context)
+        if len(status.steps) > seen:  # a perception: the cloth as the planner saw it
+            coverages += [coverage(model, positions())] * (len(status.steps) - seen)
+            seen = len(status.steps)
+    if not coverages or (status.steps and status.steps[-1].executed):
+        coverages.append(coverage(model, positions()))  # after the last action
+    steps: tuple[UnfoldStep, ...] = status.steps
+    stages = (score_stages(steps[0].plan, initial, model.mesh.triangles, truth) if steps
+              else {"segmentation": False, "clustering": False, "pick_place": False})
+    if out_dir is not None:
+        write_step_pictures(steps, out_dir)
+        write_camera_pictures(station, station_context, out_dir)
+    sim_time = context.get_time()
+    wall = time.perf_counter() - wall_start
+    garment = next(g for g in scenario.garments)
+    return {
+        "garment": garment.kind,
+        "folds": garment.folds,
+        "seed": scenario.random_seed,
+        "stages": stages,
+        "planner_stages": {k: bool(getattr(steps[0].plan, k)) if steps else False
+                           for k in ("segmentation", "clustering", "pick_place")},
+        "coverage": [round(c, 4) for c in coverages],
+        "actions": status.actions,
+        "unfolded": bool(status.reason.startswith("already unfolded")),
+        "end_reason": status.reason or f"time limit {limit} s",
+        "planning_time_s": [round(s.planning_time_s, 4) for s in steps],
+        "motion_planning_time_s": [round(s.motion_time_s, 4) for s in steps if s.executed],
+        "steps": [{"time_s": round(s.time_s, 3), "status": s.plan.status,
+                   "reason": s.reason or s.plan.reason, "executed": s.executed,
+                   "pick_m": _rounded(s.plan.pick_W), "place_m": _rounded(s.plan.place_W),
+                   "fold_edge_m": _rounded(s.plan.fold_edge_W)} for s in steps],
+        "top_view_area_m2": round(top_view_area_m2(positions(), model.mesh.triangles), 4),
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(wall, 3),
+        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else None,
+    }
+
+
+def _rounded(a: np.ndarray) -> list | None:
+    a = np.asarray(a, float)
+    return np.round(a, 4).tolist() if np.all(np.isfinite(a)) else None
+
+
+def write_step_pictures(steps: tuple[UnfoldStep, ...], out_dir: Path) -> list[Path]:
+    """Per perception K: ``stepK_segmentation.png`` (mask + polygon), ``stepK_clusters.png``,
+    ``stepK_paths.png`` (candidate paths and the chosen direction), like Figs. 2–4."""
+    return [p for k, step in enumerate(steps, start=1)
+            for p in write_pictures(step.plan, out_dir, prefix=f"step{k}_")]
+
+
+# -- the command line -------------------------------------------------------------------------
+def episode_scenario(scenario: Scenario, garment: str, folds: int, seed: int) -> Scenario:
+    """The scenario with the one ``--garment`` folded ``--folds`` times on the table."""
+    return replace(scenario, random_seed=seed, garments=[
+        GarmentConfig(kind=GARMENTS[garment], placement="table", folds=folds)])
+
+
+def parse_options(options: RunOptions) -> tuple[str, int]:
+    garment = options.choice("garment", "towel", GARMENTS)
+    folds = options.int_choice("folds", 1, FOLDS)
+    if options.garments is not None:
+        raise ValueError("--garments: unfolding lays out the one --garment")
+    return garment, folds
+
+
+def summarize(records: list[dict]) -> dict:
+    """Rates over episodes: per-stage success, coverage before / after 1 and 2 actions,
+    unfolded share, mean actions and planning time."""
+    n = len(records)
+
+    def mean(values: list[float]) -> float | None:
+        return round(float(np.mean(values)), 4) if values else None
+
+    return {
+        "episodes": n,
+        "stages": {k: round(sum(r["stages"][k] for r in records) / n, 4) if n else None
+                   for k in ("segmentation", "clustering", "pick_place")},
+        "coverage_before": mean([r["coverage"][0] for r in records if r["coverage"]]),
+        "coverage_after_1": mean([r["coverage"][1] for r in records if len(r["coverage"]) > 1]),
+        "coverage_after_2": mean([r["coverage"][2] for r in records if len(r["coverage"]) > 2]),
+        "unfolded": round(sum(r["unfolded"] for r in records) / n, 4) if n else None,
+        "mean_actions": mean([r["actions"] for r in records]),
+        "mean_planning_time_s": mean([t for r in records for t in r["planning_time_s"]]),
+    }
+
+
+def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
+    """``laundry run unfolding [--garment G] [--folds 1|2] [--episodes K] [--seed N]``."""
+    garment, folds = parse_options(options)
+    meshcat = make_meshcat(camera_W=(0.2, -1.2, 1.9), target_W=(0.56, 0.0, 0.75))
+    if options.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+    records = []
+    for k in range(options.episodes):
+        episode = episode_scenario(scenario, garment, folds, options.seed + k)
+        first = k == 0
+        if first:
+            start_recording(meshcat, live=options.meshcat)
+        records.append(run_episode(episode, meshcat=meshcat if first else None,
+                                   out_dir=out.out_dir if first else None,
+                                   progress=options.progress))
+        if first:
+            out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
+    wait_for_meshcat_viewer(meshcat, options.meshcat)
+    total = summarize(records)
+    first = records[0]
+    sim = sum(r["sim_time_s"] for r in records)
+    wall = sum(r["wall_time_s"] for r in records)
+    return {
+        "garment": garment,
+        "folds": folds,
+        "stages": first["stages"] if len(records) == 1 else total["stages"],
+        "coverage": first["coverage"],
+        "actions": first["actions"],
+        "sim_time_s": round(sim, 3),
+        "wall_time_s": round(wall, 3),
+        "real_time_factor": round(sim / wall, 4) if wall > 0 else None,
+        "summary": total,
+        "episodes": records,
+    }

@@ -1,0 +1,108 @@
+"""§3.3 Garment pick and place points, in the height map's pixels ``[row, col]``.
+
+"A set of paths is created, starting from the centroid of the highest region and arriving to
+the midpoint of each edge of the polygon. Paths intersecting with a segment of the garment
+outline other than the one used to create the path are considered invalid and discarded.
+[...] The unfolding direction is determined by the candidate path whose sampled height points
+have the lowest bumpiness (B) level. [...] the intersection between the selected unfolding
+direction and the contour of the highest cluster is computed [...]. The pick point is the
+furthest one from the approximated garment polygon edges, measured along the unfolding
+direction. To obtain the place point, the pick point is mirrored using the fold edge as the
+mirroring axis."
+
+The garment outline the paths are checked against is the approximated polygon's edges. Ties
+in B (equal to 1e-12 m) go to the shorter path. The contour of the highest cluster is that of
+its largest connected part (OpenCV ``findContours``, boundary pixel centres), and the
+unfolding direction is the whole line through the centroid along the chosen path, so the
+pick may lie behind the centroid (as it does when the fold edge is one side of the region).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from systems.unfolding.bumpiness import path_bumpiness
+from systems.unfolding.geometry2d import (
+    line_polyline_params,
+    reflect_about_line,
+    segments_cross,
+)
+from systems.unfolding.outline import outer_contour, polygon_edges
+
+
+@dataclass(frozen=True)
+class CandidatePath:
+    """One candidate path: from ``start`` (the highest region's centroid) to ``end`` (the
+    midpoint of polygon edge ``edge``); ``valid`` unless it crosses another outline edge;
+    its bumpiness ``B`` (eq. 1, metres; NaN when invalid)."""
+
+    edge: int
+    start: np.ndarray
+    end: np.ndarray
+    valid: bool
+    B: float
+
+
+def region_part(region: np.ndarray) -> np.ndarray:
+    """The largest 8-connected part of a region's bool mask."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(region.astype(np.uint8),
+                                                           connectivity=8)
+    if n <= 2:
+        return region.astype(bool)
+    return labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+
+
+def region_centroid(region: np.ndarray) -> np.ndarray:
+    """The centroid ``[row, col]`` of a bool region mask (of its largest connected part)."""
+    rows, cols = np.nonzero(region_part(region))
+    return np.array([rows.mean(), cols.mean()])
+
+
+def candidate_paths(centroid: np.ndarray, polygon: np.ndarray, D: np.ndarray,
+                    spacing_px: float) -> list[CandidatePath]:
+    """The paths from the centroid to every polygon edge's midpoint, their validity and, for
+    the valid ones, their bumpiness over D sampled every ``spacing_px`` (eqs. 1–4)."""
+    edges = polygon_edges(polygon)
+    out = []
+    for k, (a, b) in enumerate(edges):
+        mid = 0.5 * (a + b)
+        crosses = segments_cross(centroid, mid, edges)
+        crosses[k] = False
+        valid = not bool(crosses.any())
+        B = path_bumpiness(D, centroid, mid, spacing_px) if valid else float("nan")
+        out.append(CandidatePath(k, centroid.copy(), mid, valid, B))
+    return out
+
+
+def unfolding_direction(paths: list[CandidatePath]) -> int | None:
+    """Index (into ``paths``) of the valid path of lowest bumpiness, or None."""
+    valid = [i for i, p in enumerate(paths) if p.valid and np.isfinite(p.B)]
+    if not valid:
+        return None
+    return min(valid, key=lambda i: (round(paths[i].B, 12),
+                                     float(np.linalg.norm(paths[i].end - paths[i].start))))
+
+
+def pick_point(path: CandidatePath, region: np.ndarray) -> np.ndarray | None:
+    """Where the unfolding direction's line meets the highest region's contour, the
+    intersection furthest from the fold edge along the direction; None if it misses."""
+    contour = outer_contour(region_part(region))
+    if len(contour) < 2:
+        return None
+    length = float(np.linalg.norm(path.end - path.start))
+    if length == 0:
+        return None
+    d = (path.end - path.start) / length
+    t = line_polyline_params(path.start, d, contour)
+    if t.size == 0:
+        return None
+    # The distance to the fold edge's midpoint along d is length − t: furthest = smallest t.
+    return path.start + float(t.min()) * d
+
+
+def place_point(pick: np.ndarray, fold_edge: np.ndarray) -> np.ndarray:
+    """The pick point mirrored about the fold edge's line (fold_edge: (2, 2) endpoints)."""
+    return reflect_about_line(pick, fold_edge[0], fold_edge[1])

@@ -1,0 +1,329 @@
+"""The model-less unfolding planner (Estévez et al. §3): segmentation → clustering → pick and
+place, from one world-frame point cloud to an :class:`UnfoldPlan`.
+
+Statuses:
+
+* ``"ok"``: a pick point on the highest region and its place point, mirrored about the fold
+  edge;
+* ``"already unfolded"``: nothing lies on top of the garment. A fold lays (at least) one more
+  layer over the garment, so the highest region of §3.2 must rise above the rest of the
+  garment — its median height against the median height of every other garment pixel — by
+  at least the layer threshold ``max(min_layer_m, noise_sigma_factor · σ_t)``, σ_t the depth
+  noise measured on the table around the garment (``garment_points.plane_noise``): one thin
+  layer with noise-free depth, more on a noisy frame; a garment whose clustering finds a
+  single region is flat too;
+* ``"no garment"``: no cluster above the working plane (an empty or all-NaN cloud, no
+  horizontal plane, nothing above it, or a mask smaller than ``min_garment_area_m2``);
+* ``"failed"``: a stage found no answer on a folded garment (no polygon, no valid candidate
+  path, no contour crossing); the stage booleans say which.
+
+Pixels ``*_px`` are ``[row, col]`` in the height map's grid (``plan.frame``, the grid of the
+pictures; continuous, pixel centres at integers); ``*_W`` are world points [m]. The pick
+point's height is the highest region's median height above the plane (the top layer's
+surface); the place point and the fold edge lie on the working plane.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import open3d as o3d
+
+from systems.grasp.cloud import plane_basis
+from systems.ironing.clouds import CloudArrays
+from systems.unfolding.clustering import (
+    clustered_depth,
+    fill_from_nearest,
+    highest_region,
+    merge_layer_regions,
+    normalise_to_8bit,
+    watershed_regions,
+)
+from systems.unfolding.garment_points import GarmentPoints, garment_points, plane_noise
+from systems.unfolding.height_map import (
+    HeightMap,
+    MapFrame,
+    bucket_height_map,
+    map_frame,
+    point_spacing,
+)
+from systems.unfolding.outline import (
+    approximate_polygon,
+    close_mask,
+    fit_polygon_edges,
+    largest_blob,
+    offset_polygon,
+    outer_contour,
+    pixel_boundary_offsets,
+)
+from systems.unfolding.params import UnfoldParams
+from systems.unfolding.pick_place import (
+    CandidatePath,
+    candidate_paths,
+    pick_point,
+    place_point,
+    region_centroid,
+    unfolding_direction,
+)
+from systems.unfolding.pictures import clusters_picture, paths_picture, segmentation_picture
+
+OK = "ok"
+ALREADY_UNFOLDED = "already unfolded"
+NO_GARMENT = "no garment"
+FAILED = "failed"
+STATUSES = (OK, ALREADY_UNFOLDED, NO_GARMENT, FAILED)
+
+_NAN2 = np.full(2, np.nan)
+_NAN3 = np.full(3, np.nan)
+_NO_IMAGE = np.zeros((0, 0, 3), np.uint8)
+
+
+@dataclass(frozen=True)
+class UnfoldPlan:
+    """The result of :func:`plan_unfold` (see the module docstring for statuses and units).
+
+    Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,);
+    ``pick_px``, ``place_px`` (2,); ``fold_edge_px`` (2, 2) and ``fold_edge_W`` (2, 3), the
+    fold edge's two endpoints; the stage booleans ``segmentation`` (a garment polygon),
+    ``clustering`` (a highest region) and ``pick_place`` (a pick and place point); the
+    diagnostic pictures ``segmentation_image``, ``clusters_image``, ``paths_image`` (BGR
+    uint8, (0, 0, 3) when the stage did not run); and for debugging and scoring the
+    ``frame``, ``height_map`` (m, NaN off the mask), ``mask``, ``labels``, ``clustered``
+    (D, m), ``polygon_px`` (P, 2), ``highest_label``, ``paths``, ``chosen_path``,
+    ``plane_normal_W``, ``plane_point_W``, ``method`` and ``info`` (counts, heights and
+    per-stage times in seconds).
+    """
+
+    status: str
+    reason: str = ""
+    pick_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    place_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    pick_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
+    place_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
+    fold_edge_px: np.ndarray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    fold_edge_W: np.ndarray = field(default_factory=lambda: np.full((2, 3), np.nan))
+    segmentation: bool = False
+    clustering: bool = False
+    pick_place: bool = False
+    segmentation_image: np.ndarray = field(default_factory=lambda: _NO_IMAGE.copy())
+    clusters_image: np.ndarray = field(default_factory=lambda: _NO_IMAGE.copy())
+    paths_image: np.ndarray = field(default_factory=lambda: _NO_IMAGE.copy())
+    frame: MapFrame | None = None
+    height_map: np.ndarray | None = None
+    mask: np.ndarray | None = None
+    labels: np.ndarray | None = None
+    clustered: np.ndarray | None = None
+    polygon_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    highest_label: int = 0
+    paths: tuple[CandidatePath, ...] = ()
+    chosen_path: int | None = None
+    plane_normal_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    plane_point_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    method: str = ""
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"UnfoldPlan.status must be one of {STATUSES}, got "
+                             f"{self.status!r}")
+
+    @property
+    def is_ok(self) -> bool:
+        return self.status == OK
+
+    @property
+    def stages(self) -> dict[str, bool]:
+        """The per-stage success of the paper's Tables 1–2."""
+        return {"segmentation": self.segmentation, "clustering": self.clustering,
+                "pick_place": self.pick_place}
+
+    @classmethod
+    def no_garment(cls, reason: str, **info) -> UnfoldPlan:
+        return cls(NO_GARMENT, reason, info=dict(info))
+
+
+def as_cloud_arrays(cloud, colors=None) -> CloudArrays:
+    """The finite points of ``cloud`` — an Open3D cloud, an (N, 3) or organized (H, W, 3)
+    array [m] — with their input indices (row-major for an organized grid), and colours:
+    ``colors`` (same leading shape, uint8 0–255 or floats in [0, 1]) or the Open3D cloud's.
+
+    Raises:
+        ValueError: a wrong shape, non-numeric values, or colours that do not match.
+    """
+    if isinstance(cloud, CloudArrays):
+        return cloud
+    if isinstance(cloud, o3d.geometry.PointCloud):
+        pts = np.asarray(cloud.points, dtype=np.float64)
+        if colors is None and cloud.has_colors():
+            colors = np.asarray(cloud.colors, dtype=np.float64)
+    else:
+        pts = np.asarray(cloud)
+        if not (np.issubdtype(pts.dtype, np.number) or pts.dtype == bool) or np.iscomplexobj(
+                pts):
+            raise ValueError(f"cloud must hold real numbers, got dtype {pts.dtype}")
+        pts = pts.astype(np.float64)
+    if pts.size == 0 and pts.ndim <= 2:
+        pts = pts.reshape(0, 3)
+    if not ((pts.ndim == 2 and pts.shape[1] == 3) or (pts.ndim == 3 and pts.shape[2] == 3)):
+        raise ValueError(f"cloud must have shape (N, 3) or (H, W, 3), got {pts.shape}")
+    shape = pts.shape
+    pts = pts.reshape(-1, 3)
+    if colors is not None:
+        c = np.asarray(colors)
+        if c.shape != shape:
+            raise ValueError(f"colors must have the cloud's shape {shape}, got {c.shape}")
+        c = c.reshape(-1, 3)
+        if c.dtype == np.uint8:
+            c = c.astype(np.float64) / 255.0
+        else:
+            c = c.astype(np.float64)
+            if c.size and (np.nanmax(c) > 1.0 or np.nanmin(c) < 0.0):
+                raise ValueError("colors must be uint8 or floats in [0, 1]")
+        colors = c
+    ok = np.all(np.isfinite(pts), axis=1)
+    index = np.flatnonzero(ok)
+    return CloudArrays(np.ascontiguousarray(pts[ok]),
+                       None if colors is None else np.nan_to_num(colors[ok]), index, len(pts))
+
+
+def _segment(cloud: CloudArrays, params: UnfoldParams, info: dict
+             ) -> tuple[HeightMap, np.ndarray, np.ndarray, GarmentPoints] | str:
+    """§3.1: (height map, filled mask, polygon, garment points) or the no-garment reason."""
+    garment = garment_points(cloud, params)
+    if isinstance(garment, str):
+        return garment
+    info.update(method=garment.method, n_garment_points=len(garment.index))
+    uv = (garment.points_W - garment.plane.point_W) @ np.array(
+        plane_basis(garment.plane.normal_W)).T
+    spacing = point_spacing(uv, seed=params.seed)
+    if not np.isfinite(spacing):
+        return "no garment: the garment points coincide (no point spacing)"
+    cell = max(params.bucket_spacing_factor * spacing, params.min_bucket_m)
+    closing_px = max(1, round(params.closing_radius_m / cell))
+    frame = map_frame(garment, cell, closing_px + 2, params.max_map_cells)
+    hmap = bucket_height_map(garment, frame)
+    mask = largest_blob(close_mask(hmap.occupancy, closing_px))
+    area = float(mask.sum()) * cell**2
+    sigma, n_table = plane_noise(cloud, garment, cell, params.noise_gap_m, params.noise_ring_m)
+    info.update(point_spacing_m=spacing, cell_m=cell, mask_area_m2=area,
+                plane_sigma_m=sigma, n_plane_noise_points=n_table,
+                layer_threshold_m=params.layer_threshold(sigma))
+    if area < params.min_garment_area_m2:
+        return (f"no garment: the garment mask covers {area:.4f} m² (< min_garment_area_m2 = "
+                f"{params.min_garment_area_m2})")
+    contour = outer_contour(mask)
+    polygon = approximate_polygon(contour, params.rdp_epsilon_frac)
+    polygon = fit_polygon_edges(contour, polygon)
+    polygon = offset_polygon(polygon, pixel_boundary_offsets(polygon))
+    return hmap, mask, polygon, garment
+
+
+def plan_unfold(cloud, params: UnfoldParams | None = None, *, colors=None) -> UnfoldPlan:
+    """Plans one unfolding action (§3) on a world-frame cloud whose ``params.up_W`` is up.
+
+    Args:
+        cloud: an Open3D cloud, an (N, 3) array or an organized (H, W, 3) grid [m]; NaN or
+            infinite points (no return) are ignored.
+        params: the algorithm's parameters (default ``UnfoldParams()``: the paper's values
+            where it gives them).
+        colors: optional colours of the points (same leading shape; uint8 or [0, 1]); they
+            drive the segmentation when ``params.segmentation`` is "auto" or "color".
+
+    Returns:
+        The plan; never raises for an empty, all-NaN, flat or garment-less cloud.
+
+    Raises:
+        ValueError: a cloud of the wrong shape or type, colours that do not match it, or a
+            cloud so large in its units that it cannot be in metres.
+    """
+    t0 = time.perf_counter()
+    params = UnfoldParams() if params is None else params
+    arrays = as_cloud_arrays(cloud, colors)
+    plan = _plan(arrays, params, t0)
+    plan.info["time_total_s"] = time.perf_counter() - t0
+    return plan
+
+
+def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
+    info: dict = {"n_input": arrays.input_size, "n_finite": len(arrays.points)}
+    seg = _segment(arrays, params, info)
+    info["time_segmentation_s"] = time.perf_counter() - t0
+    if isinstance(seg, str):
+        return UnfoldPlan.no_garment(seg, **info)
+    hmap, mask, polygon, garment = seg
+    frame = hmap.frame
+    H = fill_from_nearest(hmap.height, mask)
+    common = dict(frame=frame, height_map=H, mask=mask, polygon_px=polygon,
+                  plane_normal_W=garment.plane.normal_W, plane_point_W=garment.plane.point_W,
+                  method=garment.method, info=info)
+    seg_image = segmentation_picture(H, mask, polygon)
+    if len(polygon) < 3:
+        return UnfoldPlan(FAILED, f"segmentation: the outline simplifies to {len(polygon)} "
+                          "vertices, no polygon", segmentation_image=seg_image, **common)
+
+    # §3.2 clustering
+    t1 = time.perf_counter()
+    threshold = info["layer_threshold_m"]
+    image, lo, hi = normalise_to_8bit(H, mask)
+    levels_per_m = 255.0 / (hi - lo) if hi > lo else 0.0
+    if levels_per_m > 0:
+        labels = watershed_regions(image, mask, levels_per_m, frame.cell_m, params.tv_weight_m,
+                                   params.gradient_radius_m, params.marker_radius_m,
+                                   min(params.marker_max_step_m,
+                                       params.marker_step_fraction * threshold),
+                                   params.min_region_area_m2)
+        n_basins = int(labels.max())
+        labels = merge_layer_regions(H, labels, threshold,
+                                     round(params.step_band_m / frame.cell_m))
+    else:
+        n_basins = 1
+        labels = mask.astype(np.int32)
+    D, medians = clustered_depth(H, labels)
+    top = highest_region(medians)
+    region = labels == top
+    rest = mask & ~region
+    rise = float(medians[top] - np.median(H[rest])) if rest.any() else 0.0
+    info.update(height_range_m=(lo, hi), n_basins=n_basins,
+                n_regions=int(np.isfinite(medians[1:]).sum()),
+                highest_median_m=float(medians[top]), rise_m=rise,
+                time_clustering_s=time.perf_counter() - t1)
+    common.update(labels=labels, clustered=D, highest_label=top)
+    clusters_image = clusters_picture(D, labels, top)
+    images = dict(segmentation_image=seg_image, clusters_image=clusters_image)
+    if top == 0:
+        return UnfoldPlan(FAILED, "clustering: no region", segmentation=True, **images,
+                          **common)
+    if rise < threshold:
+        return UnfoldPlan(
+            ALREADY_UNFOLDED,
+            f"the highest region rises {1000 * rise:.1f} mm above the rest of the garment "
+            f"(< the layer threshold {1000 * threshold:.1f} mm = max(min_layer_m, "
+            f"{params.noise_sigma_factor:g} × the table's depth noise "
+            f"{1000 * info['plane_sigma_m']:.2f} mm)): nothing lies folded on top",
+            segmentation=True, clustering=True, **images, **common)
+
+    # §3.3 pick and place
+    t2 = time.perf_counter()
+    centroid = region_centroid(region)
+    paths = candidate_paths(centroid, polygon, D, params.sample_spacing_m / frame.cell_m)
+    chosen = unfolding_direction(paths)
+    pick = None if chosen is None else pick_point(paths[chosen], region)
+    info["time_pick_place_s"] = time.perf_counter() - t2
+    if chosen is None or pick is None:
+        why = ("every candidate path crosses another outline segment" if chosen is None
+               else "the unfolding direction misses the highest region's contour")
+        return UnfoldPlan(
+            FAILED, f"pick and place: {why}", segmentation=True, clustering=True,
+            paths_image=paths_picture(D, labels, polygon, paths, chosen, None, None),
+            paths=tuple(paths), chosen_path=chosen, **images, **common)
+    k = paths[chosen].edge
+    edge = np.array([polygon[k], polygon[(k + 1) % len(polygon)]])
+    place = place_point(pick, edge)
+    return UnfoldPlan(
+        OK, "", pick_W=frame.to_world(pick, medians[top])[0], place_W=frame.to_world(place)[0],
+        pick_px=pick, place_px=place, fold_edge_px=edge, fold_edge_W=frame.to_world(edge),
+        segmentation=True, clustering=True, pick_place=True,
+        paths_image=paths_picture(D, labels, polygon, paths, chosen, pick, place),
+        paths=tuple(paths), chosen_path=chosen, **images, **common)

@@ -1,0 +1,38 @@
+"""``laundry run unfolding``: bad options are refused up front with the option named."""
+
+from diagrams.cli import main
+
+
+def test_bad_options_exit_2_naming_the_option(capsys, tmp_path):
+    for args, named in ((["--garment", "sock"], "--garment sock"),
+                        (["--folds", "3"], "--folds 3"),
+                        (["--garments", "2"], "--garments")):
+        assert main(["run", "unfolding", *args, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and named in err, err
+
+
+def test_an_episode_perceives_picks_places_and_measures_coverage(tmp_path):
+    """A folded towel on the table: the first perception finds the fold, a pick and
+    place follows, and it spreads the towel (coverage up); the §10 keys, the planner's
+    pictures and the replay are written."""
+    import json
+
+    out = tmp_path / "unfold"
+    assert main(["run", "unfolding", "--garment", "towel", "--folds", "1", "--seed", "3001",
+                 "--scenario-text", "{simulation_duration: 13.0}", "--no-progress",
+                 "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("garment", "folds", "stages", "coverage", "actions"):
+        assert key in metrics, key
+    assert metrics["garment"] == "towel" and metrics["folds"] == 1
+    assert set(metrics["stages"]) == {"segmentation", "clustering", "pick_place"}
+    episode = metrics["episodes"][0]
+    assert episode["planner_stages"]["pick_place"], episode["steps"][0]["reason"]
+    assert metrics["actions"] >= 1
+    before, after = metrics["coverage"][:2]
+    assert 0.35 < before < 0.65, "folded once near its middle"
+    assert after > before + 0.03, metrics["coverage"]
+    for name in ("step1_segmentation.png", "step1_clusters.png", "step1_paths.png",
+                 "replay.html"):
+        assert (out / name).is_file(), name

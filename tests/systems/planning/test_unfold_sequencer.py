@@ -1,0 +1,59 @@
+"""The unfolding state machine on fixed plans: act on "ok", stop on the other statuses."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from diagrams.unfolding import table_top_z
+from stations.planning_model import make_planning_model
+from stations.scenario import load_scenario, scenario_file
+from systems.planning.unfold_sequencer import UnfoldSequencer
+from systems.unfolding.planner import ALREADY_UNFOLDED, NO_GARMENT, OK, UnfoldPlan
+
+
+@pytest.fixture(scope="module")
+def setup():
+    scenario = load_scenario(filename=scenario_file("unfolding"), scenario_name="default")
+    model = make_planning_model(scenario)
+    plant = model.plant()
+    q0 = plant.GetPositions(plant.CreateDefaultContext(), plant.GetModelInstanceByName("arm"))
+    return model, plant, q0, table_top_z(scenario)
+
+
+def _run(setup, plan: UnfoldPlan, until_s: float, max_actions: int = 2):
+    _model, plant, q0, table_z = setup
+    seq = UnfoldSequencer(plant, "arm", "grasp_center", "gripper", q0, table_z,
+                          perceive_at_s=0.1, settle_s=0.2, max_actions=max_actions)
+    simulator = Simulator(seq)
+    context = simulator.get_mutable_context()
+    seq.GetInputPort("unfold_plan").FixValue(context, plan)
+    seq.GetInputPort("arm_state").FixValue(context, np.concatenate([q0, np.zeros_like(q0)]))
+    simulator.AdvanceTo(until_s)
+    return seq, context, seq.GetOutputPort("status").Eval(context)
+
+
+def test_flat_or_empty_table_ends_without_moving(setup):
+    for status in (ALREADY_UNFOLDED, NO_GARMENT):
+        seq, context, s = _run(setup, UnfoldPlan(status, "because"), 0.5)
+        assert s.mode == "done" and s.actions == 0 and s.reason.startswith(status)
+        assert len(s.steps) == 1 and not s.steps[0].executed
+        assert np.allclose(seq.GetOutputPort("arm_position").Eval(context), setup[2])
+
+
+def test_an_ok_plan_is_picked_and_placed_up_to_the_action_limit(setup):
+    table_z = setup[3]
+    plan = UnfoldPlan(OK, pick_W=np.array([0.55, 0.05, table_z + 0.01]),
+                      place_W=np.array([0.42, -0.10, table_z]), pick_place=True)
+    _, _, s = _run(setup, plan, 1.0)
+    assert s.mode == "execute" and s.actions == 1 and s.steps[0].executed
+    _, _, s = _run(setup, plan, 60.0, max_actions=2)
+    assert s.mode == "done" and s.actions == 2
+    assert "2 actions" in s.reason and len(s.steps) == 3  # the last one is still perceived
+
+
+def test_an_unreachable_plan_ends_with_the_reason(setup):
+    table_z = setup[3]
+    plan = UnfoldPlan(OK, pick_W=np.array([1.4, 0.0, table_z]),
+                      place_W=np.array([1.2, 0.0, table_z]), pick_place=True)
+    _, _, s = _run(setup, plan, 0.5)
+    assert s.mode == "done" and s.actions == 0 and "no motion" in s.reason

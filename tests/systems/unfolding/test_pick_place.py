@@ -1,0 +1,81 @@
+"""§3.3 on a hand-made clustered depth image: candidate paths, their validity, the
+unfolding direction, the pick point on the highest region's contour and its mirror."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from systems.unfolding import pick_place as mut
+
+
+def _square_with_band():
+    """A 60 × 60 garment (polygon at its pixel boundary) with a 12-pixel high band along
+    its top edge (rows 0…11) 10 mm above the rest: a flap folded over the top edge."""
+    D = np.full((60, 60), 0.005)
+    band = np.zeros((60, 60), bool)
+    band[:12, :] = True
+    D[band] = 0.015
+    polygon = np.array([[-0.5, -0.5], [-0.5, 59.5], [59.5, 59.5], [59.5, -0.5]])
+    return D, band, polygon
+
+
+def test_the_path_to_the_fold_edge_is_the_least_bumpy():
+    D, band, polygon = _square_with_band()
+    c = mut.region_centroid(band)
+    np.testing.assert_allclose(c, [5.5, 29.5])
+    paths = mut.candidate_paths(c, polygon, D, 1.0)
+    assert all(p.valid for p in paths)
+    by_edge = {p.edge: p.B for p in paths}
+    assert by_edge[0] == 0.0  # the top edge (row −0.5): inside the band only
+    for k in (1, 2, 3):
+        assert by_edge[k] == pytest.approx(0.010)
+    chosen = mut.unfolding_direction(paths)
+    assert paths[chosen].edge == 0
+
+
+def test_pick_is_the_far_contour_point_and_place_its_mirror():
+    D, band, polygon = _square_with_band()
+    paths = mut.candidate_paths(mut.region_centroid(band), polygon, D, 1.0)
+    path = paths[mut.unfolding_direction(paths)]
+    pick = mut.pick_point(path, band)
+    np.testing.assert_allclose(pick, [11.0, 29.5])  # the band's lower border, not row 0
+    edge = np.array([polygon[0], polygon[1]])
+    np.testing.assert_allclose(mut.place_point(pick, edge), [-12.0, 29.5])
+
+
+def test_paths_that_leave_the_outline_are_invalid():
+    """An L-shaped garment: from a centroid in its foot, the path to the far end of the
+    upright's top edge crosses the inner corner's edges."""
+    polygon = np.array([[0.0, 0.0], [0.0, 10.0], [40.0, 10.0], [40.0, 50.0], [50.0, 50.0],
+                        [50.0, 0.0]])
+    D = np.full((60, 60), 0.005)
+    paths = mut.candidate_paths(np.array([45.0, 45.0]), polygon, D, 1.0)
+    valid = {p.edge: p.valid for p in paths}
+    assert valid[0] is False  # to (0, 5): crosses the edge (40, 10)–(40, 50)
+    assert valid[3] is True and valid[4] is True  # its own neighbours
+    assert np.isnan(paths[0].B)
+
+
+def test_no_valid_path_gives_no_direction_and_ties_go_to_the_shorter_path():
+    assert mut.unfolding_direction([]) is None
+    a = mut.CandidatePath(0, np.zeros(2), np.array([0.0, 10.0]), True, 0.0)
+    b = mut.CandidatePath(1, np.zeros(2), np.array([0.0, 4.0]), True, 0.0)
+    c = mut.CandidatePath(2, np.zeros(2), np.array([0.0, 1.0]), False, float("nan"))
+    assert mut.unfolding_direction([a, b, c]) == 1
+    assert mut.unfolding_direction([c]) is None
+
+
+def test_pick_on_the_largest_part_of_a_split_region():
+    _, band, _ = _square_with_band()
+    region = band.copy()
+    region[50:52, 50:52] = True  # a stray speck of the same label
+    np.testing.assert_allclose(mut.region_centroid(region), [5.5, 29.5])
+
+
+def test_place_is_mirrored_about_the_fold_edge_line_not_its_midpoint():
+    """§3.3: "the pick point is mirrored using the fold edge as the mirroring axis"."""
+    edge = np.array([[-0.5, -0.5], [-0.5, 59.5]])
+    np.testing.assert_allclose(mut.place_point(np.array([11.0, 10.0]), edge), [-12.0, 10.0])
+    oblique = np.array([[0.0, 0.0], [10.0, 10.0]])
+    np.testing.assert_allclose(mut.place_point(np.array([2.0, 8.0]), oblique), [8.0, 2.0])
