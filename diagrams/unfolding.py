@@ -31,7 +31,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import cv2
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -45,7 +44,7 @@ from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
 from stations.station import make_station
-from systems.cloth.coverage import coverage, top_view_area_m2
+from systems.cloth.coverage import coverage, fill_triangles, top_view_area_m2
 from systems.planning.unfold_sequencer import UnfoldSequencer, UnfoldStatus, UnfoldStep
 from systems.unfolding.depth_average import DepthAverager
 from systems.unfolding.pictures import write_pictures
@@ -134,7 +133,8 @@ def score_stages(plan: UnfoldPlan, positions: np.ndarray, triangles: np.ndarray,
     rows, cols = plan.mask.shape
     true_mask = np.zeros((rows, cols), np.uint8)
     px, _ = frame.to_map(positions)  # (N, 2) [row, col]
-    cv2.fillPoly(true_mask, list(np.round(px[:, ::-1]).astype(np.int32)[triangles]), 1)
+    vertices = np.round(px[:, ::-1]).astype(np.int32)  # [x, y] = [col, row]
+    fill_triangles(true_mask, vertices, triangles)
     mine = plan.mask.astype(bool)
     union = np.logical_or(mine, true_mask).sum()
     out["segmentation"] = bool(union and np.logical_and(mine, true_mask).sum() / union
@@ -143,8 +143,7 @@ def score_stages(plan: UnfoldPlan, positions: np.ndarray, triangles: np.ndarray,
         flap_mask = np.zeros((rows, cols), np.uint8)
         flap = layers[triangles].min(axis=1) >= 1
         if flap.any():
-            cv2.fillPoly(flap_mask, list(np.round(px[:, ::-1]).astype(np.int32)
-                                         [triangles[flap]]), 1)
+            fill_triangles(flap_mask, vertices, triangles[flap])
         region = plan.labels == plan.highest_label
         out["clustering"] = bool(region.any() and flap_mask[region].mean() >= CLUSTER_ON_FLAP)
     edges = truth.get("fold_edges_W", [])

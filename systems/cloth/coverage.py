@@ -20,6 +20,17 @@ import numpy as np
 from systems.cloth.model import ClothModel
 
 
+def fill_triangles(image: np.ndarray, vertices_px: np.ndarray, triangles: np.ndarray,
+                   value: int = 1) -> np.ndarray:
+    """Sets every pixel of ``image`` covered by a triangle to ``value``: the union of the
+    triangles ``triangles`` (T, 3) over integer pixel vertices ``vertices_px`` (N, 2)
+    [x, y]. Each triangle is filled on its own: one ``cv2.fillPoly`` call over all of them
+    applies the even–odd rule, so where two layers overlap their pixels would cancel."""
+    for tri in np.asarray(vertices_px, dtype=np.int32)[np.asarray(triangles)]:
+        cv2.fillConvexPoly(image, tri, value)
+    return image
+
+
 def top_view_area_m2(positions: np.ndarray, triangles: np.ndarray, pixel_m: float = 0.002
                      ) -> float:
     """A_top: the area of the union of the triangles ``triangles`` (T, 3) of the particles at
@@ -39,7 +50,7 @@ def top_view_area_m2(positions: np.ndarray, triangles: np.ndarray, pixel_m: floa
     size = np.ceil((x[:, :2].max(axis=0) + 2 * pixel_m - lo) / pixel_m).astype(int) + 1
     image = np.zeros((size[1], size[0]), np.uint8)
     px = np.round((x[:, :2] - lo) / pixel_m).astype(np.int32)
-    cv2.fillPoly(image, list(px[tri]), 1)
+    fill_triangles(image, px, tri)
     return float(image.sum()) * pixel_m**2
 
 

@@ -4,14 +4,13 @@ et al. §3.3: "a conventional pick and place operation").
 The pick is `systems.planning.pick_plan`'s top-down pick (over the pick point, straight
 down until the fingertips touch the table beside the top layer's edge, close, lift); then
 the tool carries the pinched layer at the lift height to above the place point, lowers it
-to ``place_height_m`` above the table, opens, and rises while drawing back toward the arm.
-The closing axis lies along the unfolding direction (pick → place), so the fingers close
-across the top layer's free edge.
-The pick is straight down (its fingertips touch the table); while carrying and placing the
-tool may tilt up to ``max_place_tilt_deg`` from vertical, which takes the place point out to
-about 0.85 m from the arm's base axis instead of 0.70 m (the place points of a mirrored fold
-lie beyond the garment's current outline).
-Every tool point is a Drake IK solution seeded by the one before
+to ``place_height_m`` above the table, opens, rises clear of the placed layer, and draws
+back toward the arm. The closing axis lies along the unfolding direction (pick → place), so
+the fingers close across the top layer's free edge. The pick is straight down; while
+carrying and placing, the tool may tilt up to ``max_place_tilt_deg`` from vertical, which
+takes the place point out to about 0.85 m from the arm's base axis instead of 0.70 m (the
+place points of a mirrored fold lie beyond the garment's current outline). Every tool point
+is a Drake IK solution seeded by the one before
 (`systems.planning.tool_path.follow_tool_targets`).
 """
 
@@ -43,11 +42,13 @@ class PlaceParams:
         grasp_depth_m=0.01, lift_height_m=0.12, hold_s=0.0, open_width_m=0.08))
     place_height_m: float = 0.02  # fingertips above the table when the gripper opens
     release_s: float = 0.6
+    clear_m: float = 0.04  # straight up after opening, before drawing back
     retreat_m: float = 0.15
     max_place_tilt_deg: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("place_height_m", "release_s", "retreat_m", "max_place_tilt_deg"):
+        for name in ("place_height_m", "release_s", "clear_m", "retreat_m",
+                     "max_place_tilt_deg"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"PlaceParams.{name} must be > 0, got {getattr(self, name)}")
 
@@ -81,9 +82,12 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
     p_lift = next(t.p_WT for t in reversed(targets) if t.p_WT is not None)
     p_over = np.array([place_W[0], place_W[1], p_lift[2]])
     p_put = np.array([place_W[0], place_W[1], table_z_m + params.place_height_m + tcp_off])
-    # Rise and draw back toward the arm at 45° (a far place is near the edge of the reach).
+    # Straight up until the open fingers clear the placed layer (drawing back at once would
+    # sweep it back with the far finger), then up and back toward the arm at 45° (a far
+    # place is near the edge of the reach).
+    p_clear = p_put + np.array([0.0, 0.0, params.clear_m])
     back = -R[:, 1] * params.retreat_m / np.sqrt(2.0)
-    p_up = p_put + back + np.array([0.0, 0.0, params.retreat_m / np.sqrt(2.0)])
+    p_up = p_clear + back + np.array([0.0, 0.0, params.retreat_m / np.sqrt(2.0)])
     step = pick.cartesian_step_m
     closed, open_ = pick.closed_width_m, pick.open_width_m
 
@@ -97,7 +101,8 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
             + moving("lower", p_over, p_put, closed)
             + [ToolTarget("release", None, width_m=open_, dwell_s=params.release_s,
                           tilt_tolerance_rad=tilt)]
-            + moving("retreat", p_put, p_up, open_))
+            + moving("retreat", p_put, p_clear, open_)
+            + moving("retreat", p_clear, p_up, open_))
 
 
 def plan_pick_place(plant: MultibodyPlant, context: Context, arm: ModelInstanceIndex,

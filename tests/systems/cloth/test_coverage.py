@@ -31,3 +31,12 @@ def test_top_view_area_of_a_unit_square_and_bad_input():
         top_view_area_m2(square, np.array([[0, 1, 7]]))
     with pytest.raises(ValueError, match="pixel_m"):
         top_view_area_m2(square, triangles, 0.0)
+
+
+def test_overlapping_layers_cover_their_union_not_the_even_odd_of_it():
+    """A square lying twice on itself (a fold's two layers) covers the square once."""
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    two_layers = np.vstack([square, square + np.array([0, 0, 0.01])])
+    triangles = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]])
+    assert top_view_area_m2(two_layers, triangles, 0.01) == pytest.approx(
+        top_view_area_m2(square, triangles[:2], 0.01))
