@@ -12,9 +12,17 @@ real-time rate) in a subprocess on a loopback-only UDP multicast URL, then, from
   window (from the messages' ``utime``), the fraction of status messages lost on the way,
   and the hardware-sim's own real-time factor over its whole run.
 
+* control rate (``--control``): the ironing task diagram (its hybrid force controller steps
+  at 100 Hz of diagram time) run for ``--control-duration`` simulated seconds twice: in
+  simulation (station, cloth and cameras in this process) and in hardware mode at
+  ``--realtime-rate`` against ``laundry hardware-sim`` of the same scenario; the controller
+  steps per wall-clock second each achieved, the task diagram's real-time factor, and the
+  hardware-sim's own real-time factor (how fast the stand-in robot really moved).
+
 Prints a table and writes ``benchmarks/results/hardware.json``.
 
     .venv/bin/python benchmarks/hardware.py [--scenario bin_picking] [--commands 100]
+    .venv/bin/python benchmarks/hardware.py --control [--realtime-rate 1]
 """
 
 from __future__ import annotations
@@ -46,14 +54,69 @@ def _command(q: np.ndarray) -> bytes:
     return msg.encode()
 
 
+def _loopback_url() -> str:
+    return f"udpm://239.255.76.67:{random.randint(7700, 7999)}?ttl=0"
+
+
+def control_rate(duration_s: float, realtime_rate: float) -> dict:
+    """The ironing diagram's control rate in simulation and in hardware mode (docstring)."""
+    from diagrams.hardware_mode import HardwareMode
+    from diagrams.ironing import IroningTaskParams, run_ironing
+    from stations.scenario import load_scenario
+
+    url = _loopback_url()
+    buses = f"lcm_buses: {{default: {{lcm_url: '{url}'}}}}"
+    text = f"{{{buses}, simulation_duration: {duration_s}}}"
+    scenario = load_scenario(filename=scenario_file("ironing"), scenario_name="wrinkled",
+                             scenario_text=text)
+    params = IroningTaskParams()
+    nominal_hz = 1.0 / params.controller.period_s
+    rows = {}
+    simulated = run_ironing(scenario, params, None)
+    rows["simulation"] = {"control_rate_hz": simulated["control_rate_hz"],
+                          "real_time_factor": simulated["real_time_factor"]}
+    robot = subprocess.Popen(
+        [sys.executable, "-m", "diagrams.cli", "hardware-sim", "--scenario-file",
+         str(scenario_file("ironing")), "--scenario-name", "wrinkled", "--scenario-text",
+         f"{{{buses}}}", "--realtime-rate", str(realtime_rate)],
+        cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        hardware = run_ironing(scenario, params, None, hardware=HardwareMode(
+            startup_timeout_s=120.0, realtime_rate=realtime_rate))
+    finally:
+        robot.send_signal(2)  # SIGINT: the hardware-sim prints its timing and exits
+        out, _ = robot.communicate(timeout=60)
+    robot_timing = json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
+    rows["hardware"] = {"control_rate_hz": hardware["control_rate_hz"],
+                        "real_time_factor": hardware["real_time_factor"],
+                        "target_real_time_factor": realtime_rate,
+                        "hardware_sim_real_time_factor": robot_timing.get("real_time_factor")}
+    row = {"task": "ironing", "scenario": "wrinkled", "sim_time_s": duration_s,
+           "nominal_control_rate_hz_of_diagram_time": nominal_hz, **rows}
+    print(f"{'ironing':12s} {'control Hz (wall)':>18s} {'task RTF':>9s} {'robot RTF':>10s}")
+    for name, r in rows.items():
+        robot_rtf = r.get("hardware_sim_real_time_factor")
+        print(f"{name:12s} {r['control_rate_hz']:18.1f} {r['real_time_factor']:9.3f} "
+              f"{robot_rtf if robot_rtf is not None else '':>10}")
+    return row
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="bin_picking", help="task whose `default` runs")
     parser.add_argument("--commands", type=int, default=100)
     parser.add_argument("--recv-buf-size", type=int, default=0,
                         help="LCM's recv_buf_size URL option, bytes (0: the system default)")
+    parser.add_argument("--control", action="store_true",
+                        help="measure the ironing diagram's control rate instead (see above)")
+    parser.add_argument("--control-duration", type=float, default=10.0)
+    parser.add_argument("--realtime-rate", type=float, default=1.0)
     args = parser.parse_args()
-    url = f"udpm://239.255.76.67:{random.randint(7700, 7999)}?ttl=0"
+    if args.control:
+        _save("control_rate", control_rate(args.control_duration, args.realtime_rate))
+        return
+    url = _loopback_url()
     if args.recv_buf_size:
         url += f"&recv_buf_size={args.recv_buf_size}"
     overrides = f"{{lcm_buses: {{default: {{lcm_url: '{url}'}}}}}}"
@@ -120,13 +183,20 @@ def main() -> None:
           f"{row['latency_ms']['max']:7.2f} {status_rate_hz:10.1f} {lost_frac:6.3f} "
           f"{row['sim_time_per_wall_time_in_window']:11.3f} "
           f"{row['hardware_sim_real_time_factor']:8.3f}")
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps({
+    _save("loopback", row)
+
+
+def _save(key: str, row: dict) -> None:
+    """Writes ``row`` under ``key`` of the results file, keeping the other part's figures."""
+    results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    results.update({
         "benchmark": "hardware",
         "machine": {"processor": platform.processor() or platform.machine(),
                     "python": platform.python_version(), "cpus": os.cpu_count()},
-        "loopback": row,
-    }, indent=2) + "\n")
+        key: row,
+    })
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {RESULTS}")
 
 

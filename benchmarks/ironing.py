@@ -48,6 +48,7 @@ from diagrams.ironing import (  # noqa: E402
 )
 from stations.cameras import camera_info  # noqa: E402
 from stations.cloth_setup import cloth_grippers, default_collider_poses, generate_scene  # noqa: E402
+from stations.planning_model import make_planning_model  # noqa: E402
 from stations.scenario import load_scenario, scenario_file  # noqa: E402
 from stations.station import hold_default_commands, make_station, station_plant  # noqa: E402
 from systems.cloth.scene_graph_colliders import colliders_from_scene_graph  # noqa: E402
@@ -104,7 +105,7 @@ def station_capture(wrinkles: int, seed: int, scenario_name: str = "default"):
             CameraIntrinsics.from_camera_info(camera_info(scenario.cameras[name]))))
     depth, rgb, X_WC, K = views[0]  # the overhead camera
     single = depth_to_cloud(depth, K, X_WC, rgb, organized=True)
-    fusion = replace(task.fusion, bounds_W=board_fusion_volume(station, task))
+    fusion = replace(task.fusion, bounds_W=board_fusion_volume(make_planning_model(scenario), task))
     start = time.perf_counter()
     fused = fuse_with_params([v[0] for v in views], [v[3] for v in views],
                              [v[2] for v in views], fusion, colors=[v[1] for v in views])

@@ -4,7 +4,7 @@ half single- and half double-folded; pick & place stage success 70.3 %) and beyo
 * ``trials``: seeded episodes of the whole task diagram (``diagrams.unfolding``), each a
   garment laid flat and folded by the cloth generator, perceived, picked and placed until
   flat or ``MAX_ACTIONS``; each trial's metrics are appended to the JSON as it finishes, so a
-  long run can be split (``--start``, ``--trials``) and resumed.
+  long run can be split (``--start``: the first position in :func:`trial_order`) and resumed.
 * ``summary``: merges them into ``benchmarks/results/unfolding.json`` and prints per-stage
   success (segmentation, clustering, pick & place; aim ≥ 90 % pick & place), coverage after 1
   and 2 actions (aim ≥ 0.95 after single-fold unfolding), and planning time per capture.
@@ -31,12 +31,22 @@ def trial_folds(k: int, trials: int) -> int:
     return 1 if k < (trials + 1) // 2 else 2
 
 
+def trial_order(trials: int) -> list[int]:
+    """The trials of a category in the order they run: single- and double-folded ones
+    alternating (0, h, 1, h + 1, ...; h the first double-folded), so that a run stopped
+    early still measures both."""
+    half = (trials + 1) // 2
+    singles, doubles = list(range(half)), list(range(half, trials))
+    order = [k for pair in zip(singles, doubles, strict=False) for k in pair]
+    return order + singles[len(doubles):]
+
+
 def trials(start: int, count: int, total: int, categories: list[str], scenario_name: str,
            path: Path) -> None:
     done = json.loads(path.read_text()) if path.exists() else []
     have = {(r["garment"], r["seed"]) for r in done}
     scenario = load_scenario(filename=scenario_file("unfolding"), scenario_name=scenario_name)
-    for k in range(start, start + count):
+    for k in trial_order(total)[start:start + count]:
         for name in categories:
             seed = SEED0 + k
             kind = GARMENTS[name]

@@ -29,13 +29,19 @@ from tqdm import tqdm
 
 from diagrams.arm_commands import connect_arm_commander
 from diagrams.camera_pictures import depth_to_colormap, label_to_colors
+from diagrams.hardware_mode import (
+    HardwareMode,
+    add_task_station,
+    advance_to,
+    has_ground_truth,
+    start_task,
+)
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
 from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
-from stations.station import make_station
 from systems.grasp import GraspSelector
 from systems.grasp.types import METHODS, GraspResult
 from systems.planning.pick_plan import PickParams
@@ -58,10 +64,11 @@ class PickOutcome:
     seed: int
     garments: tuple[str, ...]
     attempted: bool
-    success: bool
-    garments_held: int
-    lift_m: float  # median rise of the pinched particles since the start (m)
-    clear_m: float  # rise of the lowest particle of the held garments (m)
+    # Scored against the cloth's ground truth; None in hardware mode.
+    success: bool | None
+    garments_held: int | None
+    lift_m: float | None  # median rise of the pinched particles since the start (m)
+    clear_m: float | None  # rise of the lowest particle of the held garments (m)
     selection_time_s: float
     num_candidates: int
     reason: str
@@ -72,12 +79,16 @@ class PickOutcome:
         return {
             "method": self.method, "seed": self.seed, "garments": list(self.garments),
             "attempted": self.attempted, "success": self.success,
-            "garments_held": self.garments_held, "lift_m": round(self.lift_m, 4),
-            "clear_m": round(self.clear_m, 4),
+            "garments_held": self.garments_held, "lift_m": _rounded(self.lift_m, 4),
+            "clear_m": _rounded(self.clear_m, 4),
             "selection_time_s": round(self.selection_time_s, 4),
             "num_candidates": self.num_candidates, "reason": self.reason,
             "sim_time_s": round(self.sim_time_s, 4), "wall_time_s": round(self.wall_time_s, 3),
         }
+
+
+def _rounded(value: float | None, digits: int) -> float | None:
+    return None if value is None else round(value, digits)
 
 
 def episode_garments(seed: int, count: int | None = None) -> list[GarmentConfig]:
@@ -105,15 +116,17 @@ def basket_pick_params(scenario: Scenario) -> PickParams:
                    + params.tcp_above_fingertips_m)
 
 
-def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None = None
+def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None = None,
+                      hardware: HardwareMode | None = None
                       ) -> tuple[Diagram, Diagram, GraspSelector, PickSequencer]:
-    """The task diagram (station, selector, sequencer), and those three systems."""
+    """The task diagram (station — simulated, or with ``hardware`` its LCM interface —,
+    selector, sequencer), and those three systems."""
     if method not in METHODS:
         raise ValueError(f"--method {method!r}: must be one of {', '.join(METHODS)}")
     if CAMERA not in scenario.cameras:
         raise ValueError(f"bin-picking needs a camera named '{CAMERA}' in the scenario")
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
+    station = add_task_station(builder, scenario, meshcat, hardware)
     selector = builder.AddNamedSystem("grasp_selector", GraspSelector(
         camera_info(scenario.cameras[CAMERA]), method))
     for port in ("rgb_image", "depth_image"):
@@ -122,9 +135,8 @@ def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None =
                     selector.GetInputPort("X_WC"))
     planning = make_planning_model(scenario)
     plant = planning.plant()
-    q_home = plant.GetPositions(plant.CreateDefaultContext(), plant.GetModelInstanceByName("arm"))
     sequencer = builder.AddNamedSystem("pick_sequencer", PickSequencer(
-        plant, "arm", "grasp_center", "gripper", q_home, basket_pick_params(scenario),
+        plant, "arm", "grasp_center", "gripper", basket_pick_params(scenario),
         perceive_at_s=PERCEIVE_AT_S))
     sequencer.planning_model = planning  # keeps the plant's owner alive with the system
     builder.Connect(selector.GetOutputPort("grasp_candidates"),
@@ -141,25 +153,41 @@ def episode_duration_s(params: PickParams) -> float:
 
 
 def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = None,
-                out_dir: Path | None = None) -> PickOutcome:
-    """Builds and simulates one pick, scores it, and (with ``out_dir``) writes its pictures."""
+                out_dir: Path | None = None, hardware: HardwareMode | None = None
+                ) -> PickOutcome:
+    """Builds and simulates one pick, scores it (in simulation), and (with ``out_dir``)
+    writes its pictures."""
     wall_start = time.perf_counter()
-    diagram, station, selector, sequencer = build_bin_picking(scenario, method, meshcat)
+    diagram, station, selector, sequencer = build_bin_picking(scenario, method, meshcat,
+                                                              hardware)
     simulator = make_simulator(diagram, scenario)
     context = simulator.get_mutable_context()
     station_context = station.GetMyContextFromRoot(context)
     seq_context = sequencer.GetMyContextFromRoot(context)
-    simulator.Initialize()
-    positions0 = station.GetOutputPort("cloth.positions").Eval(station_context).reshape(-1, 3)
+    start_task(simulator, station, hardware)
+    scored = has_ground_truth(station)
+    if scored:
+        positions0 = station.GetOutputPort("cloth.positions").Eval(station_context
+                                                                   ).reshape(-1, 3)
     limit = episode_duration_s(sequencer.params)
-    simulator.AdvanceTo(PERCEIVE_AT_S + 0.06)  # the selection has been made
+    advance_to(simulator, PERCEIVE_AT_S + 0.06)  # the selection has been made
     status: PickStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     if out_dir is not None:
         write_selection_pictures(station, station_context, selector,
                                  selector.GetMyContextFromRoot(context), status, out_dir)
     while status.mode != "done" and context.get_time() < limit:
-        simulator.AdvanceTo(context.get_time() + 0.25)
+        advance_to(simulator, context.get_time() + 0.25)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
+    outcome = PickOutcome(
+        method=method, seed=scenario.random_seed,
+        garments=tuple(g.kind for g in scenario.garments for _ in range(g.count)),
+        attempted=status.attempted, success=None, garments_held=None, lift_m=None,
+        clear_m=None, selection_time_s=status.selection_time_s,
+        num_candidates=status.num_candidates, reason=status.reason,
+        sim_time_s=context.get_time(), wall_time_s=time.perf_counter() - wall_start,
+    )
+    if not scored:
+        return outcome
     truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
     held_particles = truth.attached.get("gripper", np.zeros(0, dtype=int))
     held = np.unique(truth.garment_id[held_particles]) if len(held_particles) else []
@@ -171,15 +199,8 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
         clear = float(truth.positions[mask, 2].min() - positions0[mask, 2].min())
     lift_needed = LIFTED_FRACTION * sequencer.params.lift_height_m
     success = bool(status.attempted and len(held) > 0 and lift >= lift_needed)
-    return PickOutcome(
-        method=method, seed=scenario.random_seed,
-        garments=tuple(g.kind for g in scenario.garments for _ in range(g.count)),
-        attempted=status.attempted, success=success, garments_held=len(held),
-        lift_m=lift, clear_m=clear,
-        selection_time_s=status.selection_time_s, num_candidates=status.num_candidates,
-        reason=status.reason, sim_time_s=context.get_time(),
-        wall_time_s=time.perf_counter() - wall_start,
-    )
+    return replace(outcome, success=success, garments_held=len(held), lift_m=lift,
+                   clear_m=clear)
 
 
 def write_selection_pictures(station: Diagram, station_context, selector: GraspSelector,
@@ -281,6 +302,8 @@ def summarize(records: list[dict], methods: list[str]) -> dict:
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run bin-picking [--method M[,M...]] [--episodes K] [--garments G]``."""
     methods = parse_methods(options.option("method"))
+    if options.hardware is not None:
+        return run_on_hardware(scenario, options, out, methods)
     meshcat = make_meshcat(camera_W=(0.0, -1.2, 2.2), target_W=(0.7, 0.0, 0.9))
     if options.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
@@ -316,3 +339,22 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
         "methods": summarize([o.as_metrics() for o in outcomes], methods),
         "episodes": [o.as_metrics() for o in outcomes],
     }
+
+
+def run_on_hardware(scenario: Scenario, options: RunOptions, out: RunOutputs,
+                    methods: list[str]) -> dict:
+    """``laundry run bin-picking --hardware``: one pick from the basket as it is, with one
+    method; what the selector and the sequencer did (no ground truth to score it by)."""
+    options.one_episode_on_hardware()
+    if len(methods) != 1:
+        raise ValueError("--hardware: pick with one --method")
+    meshcat = make_meshcat(camera_W=(0.0, -1.2, 2.2), target_W=(0.7, 0.0, 0.9))
+    if options.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+    start_recording(meshcat, live=options.meshcat)
+    outcome = run_episode(scenario, methods[0], meshcat=meshcat, out_dir=out.out_dir,
+                          hardware=options.hardware)
+    out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
+    wait_for_meshcat_viewer(meshcat, options.meshcat)
+    return {"hardware": True, "real_time_factor": round(
+        outcome.sim_time_s / outcome.wall_time_s, 4), **outcome.as_metrics()}

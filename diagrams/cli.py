@@ -1,7 +1,8 @@
 """The ``laundry`` command line (ARCHITECTURE §10).
 
 ``laundry run TASK [--seed N] [--episodes K] [--garments G] [--scenario-file F]
-[--scenario-name S] [--scenario-text YAML] [--out DIR] [--meshcat] [--hardware]``
+[--scenario-name S] [--scenario-text YAML] [--out DIR] [--meshcat] [--hardware
+[--startup-timeout S] [--realtime-rate R]]``
 
 ``laundry perceive METHOD INPUT [--out DIR] [--intrinsics fx,fy,cx,cy] [--camera-pose ...]``
 
@@ -15,7 +16,8 @@
 [--duration T]`` (the simulated station behind the hardware LCM interface)
 
 Exit status 0 when the run completed (whatever the task's outcome), 2 with a one-line reason
-on bad input.
+on bad input, 3 when a ``--hardware`` run lost the robot (no first status within
+``--startup-timeout``, or its status went stale mid-run: the message names the channels).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import json
 import sys
 from pathlib import Path
 
+from diagrams.hardware_mode import HardwareMode, HardwareStaleError, HardwareStartupError
 from diagrams.runner import RunOutputs
 from diagrams.task_run import RunOptions
 from stations.scenario import ScenarioError, load_scenario, scenario_file
@@ -67,7 +70,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--meshcat", action="store_true",
                      help="show the run live in Meshcat (localhost) at real-time rate")
     run.add_argument("--hardware", action="store_true",
-                     help="run against hardware driver interfaces")
+                     help="run against the robot's LCM interface (the scenario's lcm_buses; "
+                          "`laundry hardware-sim` stands in for the robot)")
+    run.add_argument("--startup-timeout", type=float, default=None,
+                     help="--hardware: seconds to wait for the first status (default 10)")
+    run.add_argument("--realtime-rate", type=float, default=None,
+                     help="--hardware: target real-time rate (default 1; a stand-in slower "
+                          "than real time needs the same rate on both ends)")
     run.add_argument("--no-progress", action="store_true")
     for name, kwargs in TASK_OPTIONS.items():
         run.add_argument(f"--{name}", default=None, **kwargs)
@@ -130,6 +139,15 @@ def _extra_options(args: argparse.Namespace) -> tuple[tuple[str, str], ...]:
     return tuple((k, str(v)) for k in TASK_OPTIONS if (v := getattr(args, k, None)) is not None)
 
 
+def _hardware_mode(args: argparse.Namespace) -> HardwareMode | None:
+    if not args.hardware:
+        if args.realtime_rate is not None or args.startup_timeout is not None:
+            raise UsageError("--realtime-rate and --startup-timeout need --hardware")
+        return None
+    return HardwareMode(startup_timeout_s=args.startup_timeout or 10.0,
+                        realtime_rate=args.realtime_rate or 1.0)
+
+
 def run_task(args: argparse.Namespace) -> dict:
     """Runs one ``laundry run`` invocation and returns its metrics (also written to disk)."""
     module_name = TASK_MODULES[args.task]
@@ -141,8 +159,6 @@ def run_task(args: argparse.Namespace) -> dict:
         built = [t for t, m in TASK_MODULES.items() if importlib.util.find_spec(m)]
         raise UsageError(f"task '{args.task}' is not built yet (built: {', '.join(built)})"
                          ) from None
-    if args.hardware:
-        raise UsageError("--hardware: hardware mode is not built yet")
     if args.episodes < 1:
         raise UsageError(f"--episodes {args.episodes}: must be at least 1")
     scenario = load_scenario(
@@ -155,7 +171,7 @@ def run_task(args: argparse.Namespace) -> dict:
     options = RunOptions(
         task=args.task, seed=scenario.random_seed, episodes=args.episodes,
         garments=args.garments, meshcat=args.meshcat, progress=not args.no_progress,
-        hardware=args.hardware, extra=_extra_options(args),
+        hardware=_hardware_mode(args), extra=_extra_options(args),
     )
     out = RunOutputs(args.out or Path("out") / args.task)
     metrics = {"task": args.task, "seed": scenario.random_seed,
@@ -198,6 +214,9 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, ScenarioError, FileNotFoundError, ValueError) as e:
         print(f"laundry: {e}", file=sys.stderr)
         return 2
+    except (HardwareStartupError, HardwareStaleError) as e:
+        print(f"laundry: {e}", file=sys.stderr)
+        return 3
     print(json.dumps(metrics))
     return 0
 

@@ -417,6 +417,10 @@ def metrics_of(status, shape: str, varsigma_px: int) -> dict:
 
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run contour-tracing``: the trace, its pictures, replay and metrics."""
+    if options.hardware is not None:
+        raise ValueError("contour-tracing --hardware: not yet; the tracer reads a stand-in "
+                         "finger image drawn from the simulated plant state (issue #7), not "
+                         "the finger camera's rgb_image, so it cannot run against a robot")
     shape, varsigma = _check_options(options)
     meshcat = make_meshcat(camera_W=(1.4, 0.9, 1.4), target_W=(0.3, -0.05, 0.75))
     if options.meshcat:

@@ -44,17 +44,25 @@ import cv2
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Box, Meshcat
+from pydrake.planning import RobotDiagram
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from tqdm import tqdm
 
 from diagrams.camera_pictures import write_camera_pictures
+from diagrams.hardware_mode import (
+    HardwareMode,
+    add_task_station,
+    advance_to,
+    has_ground_truth,
+    start_task,
+)
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, RunTiming, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
 from stations.cameras import camera_info
+from stations.planning_model import make_planning_model
 from stations.scenario import Scenario
-from stations.station import make_station, station_plant
 from systems.ironing.force_control import Phase
 from systems.ironing.fusion import FusionParams
 from systems.ironing.fusion_system import TsdfFusion
@@ -280,14 +288,15 @@ def ironing_views(scenario: Scenario, params: IroningTaskParams = IroningTaskPar
     return names
 
 
-def board_fusion_volume(station: Diagram, params: IroningTaskParams = IroningTaskParams()
+def board_fusion_volume(model: RobotDiagram, params: IroningTaskParams = IroningTaskParams()
                         ) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The TSDF volume (world box (min_xyz, max_xyz)) over the board: the world box of the
-    board's top (its highest collision box, from the scene graph; the board is welded) grown
-    by ``params.fusion_margin_m`` sideways, from ``fusion_below_m`` below its top to
+    board's top (its highest collision box in the scenario's ``model``,
+    ``stations.planning_model.make_planning_model``; the board is welded) grown by
+    ``params.fusion_margin_m`` sideways, from ``fusion_below_m`` below its top to
     ``fusion_above_m`` above."""
-    plant = station_plant(station)
-    inspector = station.GetSubsystemByName("scene_graph").model_inspector()
+    plant = model.plant()
+    inspector = model.scene_graph().model_inspector()
     context = plant.CreateDefaultContext()
     best = None
     for body_index in plant.GetBodyIndices(plant.GetModelInstanceByName("board")):
@@ -326,17 +335,21 @@ def check_ironing_scenario(scenario: Scenario,
 
 
 def build_ironing(scenario: Scenario, params: IroningTaskParams = IroningTaskParams(),
-                  meshcat: Meshcat | None = None) -> IroningDiagram:
-    """The ironing task diagram of ``scenario`` (see the module docstring)."""
+                  meshcat: Meshcat | None = None, hardware: HardwareMode | None = None
+                  ) -> IroningDiagram:
+    """The ironing task diagram of ``scenario`` (see the module docstring), around the
+    simulated station or, with ``hardware``, its LCM interface (``diagrams.hardware_mode``).
+    The controller's kinematics and the board's geometry come from the scenario's model."""
     check_ironing_scenario(scenario, params)
     views = ironing_views(scenario, params)
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
-    plant = station_plant(station)
+    station = add_task_station(builder, scenario, meshcat, hardware)
+    model = make_planning_model(scenario)
+    plant = model.plant()
     iron = plant.GetModelInstanceByName("iron")
     fusion_params = params.fusion
     if fusion_params.bounds_W is None:
-        fusion_params = replace(fusion_params, bounds_W=board_fusion_volume(station, params))
+        fusion_params = replace(fusion_params, bounds_W=board_fusion_volume(model, params))
     fusion = builder.AddNamedSystem("tsdf_fusion", TsdfFusion(
         [camera_info(scenario.cameras[name]) for name in views], fusion_params,
         view_names=views))
@@ -366,6 +379,7 @@ def build_ironing(scenario: Scenario, params: IroningTaskParams = IroningTaskPar
     builder.Connect(supervisor.GetOutputPort("stroke"), controller.GetInputPort("stroke"))
     telemetry = LogVectorOutput(controller.GetOutputPort("telemetry"), builder,
                                 params.controller.period_s)
+    controller.planning_model = model  # keeps the plant's owner alive with the system
     diagram = builder.Build()
     diagram.set_name("ironing")
     return IroningDiagram(diagram, station, fusion, planner, controller, supervisor,
@@ -380,20 +394,54 @@ def ground_truth_wrinkle_height_m(truth, board_z_m: float, ridge: np.ndarray) ->
     return float(np.max(truth.positions[ridge, 2]) - board_z_m)
 
 
+@dataclass
+class GroundTruthWrinkles:
+    """Sim-only scoring: per perception, the initially wrinkled cloth's height above the
+    board and the wrinkle field's maximum (``cloth.ground_truth``)."""
+
+    port: object
+    board_z_m: float
+    ridge: np.ndarray
+    heights_m: list[float] = field(default_factory=list)
+    field_max: list[float] = field(default_factory=list)
+
+    @classmethod
+    def of(cls, station: Diagram, station_context, scenario: Scenario
+           ) -> GroundTruthWrinkles | None:
+        """The first scores (before ironing); None for a hardware-mode station."""
+        if not has_ground_truth(station):
+            return None
+        plant = make_planning_model(scenario).plant()
+        board_z = plant.GetFrameByName("top_center", plant.GetModelInstanceByName("board")
+                                       ).CalcPoseInWorld(plant.CreateDefaultContext())
+        port = station.GetOutputPort("cloth.ground_truth")
+        ridge = port.Eval(station_context).wrinkle_field > 0.05
+        truth = cls(port, float(board_z.translation()[2]), ridge)
+        truth.score(station_context)
+        return truth
+
+    def score(self, station_context) -> None:
+        truth = self.port.Eval(station_context)
+        self.heights_m.append(ground_truth_wrinkle_height_m(truth, self.board_z_m, self.ridge))
+        self.field_max.append(float(truth.wrinkle_field.max(initial=0.0)))
+
+
 def _finite(x: float) -> float | None:
     return round(float(x), 6) if math.isfinite(x) else None
 
 
 def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | None, *,
                 meshcat: Meshcat | None = None, live: bool = False, progress: bool = False,
-                label: str = "ironing") -> dict:
+                label: str = "ironing", hardware: HardwareMode | None = None) -> dict:
     """Builds and simulates the ironing loop until DONE or ``simulation_duration``; writes
-    pictures into ``out_dir`` (None: none) and returns the metrics."""
+    pictures into ``out_dir`` (None: none) and returns the metrics. With ``hardware`` it runs
+    against the robot (``diagrams.hardware_mode``: raises ``HardwareStartupError`` or
+    ``HardwareStaleError``) and the ground-truth figures are None."""
     if not math.isfinite(scenario.simulation_duration) or scenario.simulation_duration <= 0:
         raise ValueError(f"simulation_duration must be finite and positive for a run, got "
                          f"{scenario.simulation_duration}")
     build_start = time.perf_counter()
-    task = build_ironing(scenario, params, meshcat)
+    task = build_ironing(scenario, params, meshcat, hardware)
     build_s = time.perf_counter() - build_start
     simulator = make_simulator(task.diagram, scenario)
     if live:
@@ -401,19 +449,12 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
     root = simulator.get_mutable_context()
     station_context = task.station.GetMyContextFromRoot(root)
     sup_context = task.supervisor.GetMyContextFromRoot(root)
-    plant = station_plant(task.station)
-    board_z = plant.GetFrameByName("top_center", plant.GetModelInstanceByName("board")
-                                   ).CalcPoseInWorld(plant.CreateDefaultContext()).translation()[2]
-    truth_port = task.station.GetOutputPort("cloth.ground_truth")
-    truth0 = truth_port.Eval(station_context)
-    ridge = truth0.wrinkle_field > 0.05
-    gt_heights = [ground_truth_wrinkle_height_m(truth0, board_z, ridge)]
-    gt_field = [float(truth0.wrinkle_field.max(initial=0.0))]
+    truth = GroundTruthWrinkles.of(task.station, station_context, scenario)
     if meshcat is not None:
         start_recording(meshcat, live=live)
     duration = scenario.simulation_duration
     start = time.perf_counter()
-    simulator.Initialize()
+    start_task(simulator, task.station, hardware)
     chunk = 0.25
     show = progress and sys.stderr.isatty()
     bar = tqdm(total=round(duration, 2), desc=label, unit="sim s", disable=not show,
@@ -422,15 +463,13 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
     t = 0.0
     while t < duration - 1e-9:
         t = min(duration, root.get_time() + chunk)
-        simulator.AdvanceTo(t)
+        advance_to(simulator, t)
         bar.update(chunk)
         s = task.supervisor.state(sup_context)
         if len(s.perceptions) > seen:  # score each perception against the ground truth
             seen = len(s.perceptions)
-            if seen > 1:
-                truth = truth_port.Eval(station_context)
-                gt_heights.append(ground_truth_wrinkle_height_m(truth, board_z, ridge))
-                gt_field.append(float(truth.wrinkle_field.max(initial=0.0)))
+            if seen > 1 and truth is not None:
+                truth.score(station_context)
         if s.done:
             break
     bar.close()
@@ -466,8 +505,11 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
         "controller_mode": params.controller.mode,
         "stop_reason": s.reason or f"simulation_duration {duration} s reached",
         "complete": s.done,
-        "ground_truth_wrinkle_height_m": [round(h, 5) for h in gt_heights],
-        "ground_truth_wrinkle_field_max_rad": [round(f, 5) for f in gt_field],
+        "control_rate_hz": round(len(times) / timing.wall_time_s, 2)
+        if timing.wall_time_s > 0 else None,
+        "hardware": hardware is not None,
+        "ground_truth_wrinkle_height_m": truth and [round(h, 5) for h in truth.heights_m],
+        "ground_truth_wrinkle_field_max_rad": truth and [round(f, 5) for f in truth.field_max],
         "plan_reasons": [p.plan.reason for p in s.perceptions],
     }
     if out_dir is not None:
@@ -599,7 +641,8 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     if options.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     metrics = run_ironing(scenario, IroningTaskParams(), out.out_dir, meshcat=meshcat,
-                          live=options.meshcat, progress=options.progress, label=options.task)
+                          live=options.meshcat, progress=options.progress, label=options.task,
+                          hardware=options.hardware)
     out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
     wait_for_meshcat_viewer(meshcat, options.meshcat)
     return metrics

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from diagrams.hardware_mode import HardwareMode
+
 
 @dataclass(frozen=True)
 class RunOptions:
@@ -21,7 +23,9 @@ class RunOptions:
     ``seed`` is the scenario's ``random_seed`` after ``--seed`` (episode k of a multi-episode
     run uses ``seed + k``); ``garments`` the ``--garments`` count or None; ``meshcat`` True
     shows the run live at real-time rate; ``progress`` shows progress bars on a terminal;
-    ``extra`` holds task-specific options (``--method``, ``--shape``, ...).
+    ``extra`` holds task-specific options (``--method``, ``--shape``, ...); ``hardware``
+    (``--hardware``) runs the task against the robot's LCM interface
+    (``diagrams.hardware_mode``), None in simulation.
     """
 
     task: str
@@ -30,8 +34,14 @@ class RunOptions:
     garments: int | None = None
     meshcat: bool = False
     progress: bool = True
-    hardware: bool = False
+    hardware: HardwareMode | None = None
     extra: tuple[tuple[str, str], ...] = ()
+
+    def one_episode_on_hardware(self) -> None:
+        """A hardware run is one episode in the world as it is (ValueError otherwise)."""
+        if self.hardware is not None and (self.episodes != 1 or self.garments is not None):
+            raise ValueError("--hardware: a hardware run is one episode in the world as it "
+                             "is (no --episodes K > 1, no --garments)")
 
     def option(self, name: str, default: str | None = None) -> str | None:
         return dict(self.extra).get(name, default)

@@ -37,13 +37,19 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from diagrams.arm_commands import connect_arm_commander
 from diagrams.camera_pictures import write_camera_pictures
+from diagrams.hardware_mode import (
+    HardwareMode,
+    add_task_station,
+    advance_to,
+    has_ground_truth,
+    start_task,
+)
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
 from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
-from stations.station import make_station
 from systems.cloth.coverage import coverage, fill_triangles, top_view_area_m2
 from systems.planning.unfold_sequencer import UnfoldSequencer, UnfoldStatus, UnfoldStep
 from systems.unfolding.depth_average import DepthAverager
@@ -75,13 +81,14 @@ def table_top_z(scenario: Scenario) -> float:
 
 
 def build_unfolding(scenario: Scenario, meshcat: Meshcat | None = None,
-                    max_actions: int = MAX_ACTIONS) -> tuple[Diagram, dict]:
-    """The task diagram and its systems (``station``, ``averager``, ``planner``,
-    ``sequencer``)."""
+                    max_actions: int = MAX_ACTIONS, hardware: HardwareMode | None = None
+                    ) -> tuple[Diagram, dict]:
+    """The task diagram and its systems (``station`` — simulated, or with ``hardware`` its
+    LCM interface —, ``averager``, ``planner``, ``sequencer``)."""
     if CAMERA not in scenario.cameras:
         raise ValueError(f"unfolding needs a camera named '{CAMERA}' in the scenario")
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
+    station = add_task_station(builder, scenario, meshcat, hardware)
     camera = scenario.cameras[CAMERA]
     planner = builder.AddNamedSystem("unfold_planner", UnfoldPlanner(camera_info(camera)))
     # The planner sees the mean of the last DEPTH_FRAMES camera frames taken while the arm
@@ -98,9 +105,8 @@ def build_unfolding(scenario: Scenario, meshcat: Meshcat | None = None,
                     planner.GetInputPort("X_WC"))
     planning = make_planning_model(scenario)
     plant = planning.plant()
-    q_home = plant.GetPositions(plant.CreateDefaultContext(), plant.GetModelInstanceByName("arm"))
     sequencer = builder.AddNamedSystem("unfold_sequencer", UnfoldSequencer(
-        plant, "arm", "grasp_center", "gripper", q_home, table_top_z(scenario),
+        plant, "arm", "grasp_center", "gripper", table_top_z(scenario),
         perceive_at_s=max(PERCEIVE_AT_S, DEPTH_FRAMES / camera.fps), settle_s=SETTLE_S,
         max_actions=max_actions))
     sequencer.planning_model = planning  # keeps the plant's owner alive with the system
@@ -160,40 +166,44 @@ def score_stages(plan: UnfoldPlan, positions: np.ndarray, triangles: np.ndarray,
 # -- an episode -------------------------------------------------------------------------------
 def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
                 out_dir: Path | None = None, progress: bool = False,
-                max_actions: int = MAX_ACTIONS) -> dict:
+                max_actions: int = MAX_ACTIONS, hardware: HardwareMode | None = None) -> dict:
     """Builds and simulates one unfolding episode; returns its metrics (and with ``out_dir``
-    writes the planner's pictures of every perception and the camera's view)."""
+    writes the planner's pictures of every perception and the camera's view). With
+    ``hardware`` the ground-truth figures (stages, coverage, area) are None."""
     wall_start = time.perf_counter()
-    diagram, systems = build_unfolding(scenario, meshcat, max_actions)
+    diagram, systems = build_unfolding(scenario, meshcat, max_actions, hardware)
     station, sequencer = systems["station"], systems["sequencer"]
     simulator = make_simulator(diagram, scenario)
     context = simulator.get_mutable_context()
     station_context = station.GetMyContextFromRoot(context)
     seq_context = sequencer.GetMyContextFromRoot(context)
-    cloth = station.GetSubsystemByName("cloth")
-    model = cloth.model
-    simulator.Initialize()
+    start_task(simulator, station, hardware)
+    scored = has_ground_truth(station)
+    model = station.GetSubsystemByName("cloth").model if scored else None
 
     def positions() -> np.ndarray:
         return station.GetOutputPort("cloth.positions").Eval(station_context).reshape(-1, 3)
 
-    truth = cloth.scene_truth
-    initial = positions().copy()
+    initial = positions().copy() if scored else None
     limit = scenario.simulation_duration
     coverages: list[float] = []
     seen = 0
     status: UnfoldStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     while status.mode != "done" and context.get_time() < limit:
-        simulator.AdvanceTo(min(limit, context.get_time() + POLL_S))
+        advance_to(simulator, min(limit, context.get_time() + POLL_S))
         status = sequencer.GetOutputPort("status").Eval(seq_context)
         if len(status.steps) > seen:  # a perception: the cloth as the planner saw it
-            coverages += [coverage(model, positions())] * (len(status.steps) - seen)
+            if scored:
+                coverages += [coverage(model, positions())] * (len(status.steps) - seen)
             seen = len(status.steps)
-    if not coverages or (status.steps and status.steps[-1].executed):
+    if scored and (not coverages or (status.steps and status.steps[-1].executed)):
         coverages.append(coverage(model, positions()))  # after the last action
     steps: tuple[UnfoldStep, ...] = status.steps
-    stages = (score_stages(steps[0].plan, initial, model.mesh.triangles, truth) if steps
-              else {"segmentation": False, "clustering": False, "pick_place": False})
+    stages = None
+    if scored:
+        truth = station.GetSubsystemByName("cloth").scene_truth
+        stages = (score_stages(steps[0].plan, initial, model.mesh.triangles, truth) if steps
+                  else {"segmentation": False, "clustering": False, "pick_place": False})
     if out_dir is not None:
         write_step_pictures(steps, out_dir)
         write_camera_pictures(station, station_context, out_dir)
@@ -207,7 +217,7 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
         "stages": stages,
         "planner_stages": {k: bool(getattr(steps[0].plan, k)) if steps else False
                            for k in ("segmentation", "clustering", "pick_place")},
-        "coverage": [round(c, 4) for c in coverages],
+        "coverage": [round(c, 4) for c in coverages] if scored else None,
         "actions": status.actions,
         "unfolded": bool(status.reason.startswith("already unfolded")),
         "end_reason": status.reason or f"time limit {limit} s",
@@ -217,7 +227,8 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
                    "reason": s.reason or s.plan.reason, "executed": s.executed,
                    "pick_m": _rounded(s.plan.pick_W), "place_m": _rounded(s.plan.place_W),
                    "fold_edge_m": _rounded(s.plan.fold_edge_W)} for s in steps],
-        "top_view_area_m2": round(top_view_area_m2(positions(), model.mesh.triangles), 4),
+        "top_view_area_m2": round(top_view_area_m2(positions(), model.mesh.triangles), 4)
+        if scored else None,
         "sim_time_s": round(sim_time, 3),
         "wall_time_s": round(wall, 3),
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else None,
@@ -275,6 +286,7 @@ def summarize(records: list[dict]) -> dict:
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run unfolding [--garment G] [--folds 1|2] [--episodes K] [--seed N]``."""
     garment, folds = parse_options(options)
+    options.one_episode_on_hardware()
     meshcat = make_meshcat(camera_W=(0.2, -1.2, 1.9), target_W=(0.56, 0.0, 0.75))
     if options.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
@@ -286,17 +298,18 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
             start_recording(meshcat, live=options.meshcat)
         records.append(run_episode(episode, meshcat=meshcat if first else None,
                                    out_dir=out.out_dir if first else None,
-                                   progress=options.progress))
+                                   progress=options.progress, hardware=options.hardware))
         if first:
             out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
     wait_for_meshcat_viewer(meshcat, options.meshcat)
-    total = summarize(records)
+    total = summarize(records) if options.hardware is None else None
     first = records[0]
     sim = sum(r["sim_time_s"] for r in records)
     wall = sum(r["wall_time_s"] for r in records)
     return {
         "garment": garment,
         "folds": folds,
+        "hardware": options.hardware is not None,
         "stages": first["stages"] if len(records) == 1 else total["stages"],
         "coverage": first["coverage"],
         "actions": first["actions"],

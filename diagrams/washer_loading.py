@@ -32,6 +32,13 @@ from tqdm import tqdm
 from diagrams.arm_commands import connect_arm_commander
 from diagrams.bin_picking import basket_pick_params, draw_grasps
 from diagrams.camera_pictures import write_camera_pictures
+from diagrams.hardware_mode import (
+    HardwareMode,
+    add_task_station,
+    advance_to,
+    has_ground_truth,
+    start_task,
+)
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
@@ -39,7 +46,6 @@ from diagrams.washer_inspection import washer_floor_roi
 from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
-from stations.station import make_station
 from systems.grasp import GraspSelector
 from systems.grasp.types import METHODS, GraspResult
 from systems.inspection import DrumGeometry, DrumInspector, FloorInspector
@@ -139,14 +145,15 @@ class Washer:
 
 
 def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
-                         meshcat: Meshcat | None = None) -> tuple[Diagram, dict]:
-    """The task diagram and its systems by name (station, grasp_selector, drum_inspector,
-    floor_inspector, sequencer)."""
+                         meshcat: Meshcat | None = None, hardware: HardwareMode | None = None
+                         ) -> tuple[Diagram, dict]:
+    """The task diagram and its systems by name (station — simulated, or with ``hardware``
+    its LCM interface —, grasp_selector, drum_inspector, floor_inspector, sequencer)."""
     for cam in (BASKET_CAMERA, DRUM_CAMERA, FLOOR_CAMERA):
         if cam not in scenario.cameras:
             raise ValueError(f"washer-loading needs a camera named '{cam}' in the scenario")
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", make_station(scenario, meshcat))
+    station = add_task_station(builder, scenario, meshcat, hardware)
     selector = builder.AddNamedSystem("grasp_selector", GraspSelector(
         camera_info(scenario.cameras[BASKET_CAMERA]), method))
     for port in ("rgb_image", "depth_image"):
@@ -181,18 +188,18 @@ def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
 
 def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
                 meshcat: Meshcat | None = None, out_dir: Path | None = None,
-                progress: bool = False) -> dict:
+                progress: bool = False, hardware: HardwareMode | None = None) -> dict:
     """Builds and simulates one episode until the sequencer is done or the scenario's
     ``simulation_duration`` has passed; returns its metrics, and with ``out_dir`` writes its
-    pictures."""
+    pictures. With ``hardware`` the garments' end states (ground truth) are None."""
     wall_start = time.perf_counter()
-    diagram, systems = build_washer_loading(scenario, method, meshcat)
+    diagram, systems = build_washer_loading(scenario, method, meshcat, hardware)
     station, sequencer = systems["station"], systems["sequencer"]
     simulator = make_simulator(diagram, scenario)
     context = simulator.get_mutable_context()
     seq_context = sequencer.GetMyContextFromRoot(context)
     station_context = station.GetMyContextFromRoot(context)
-    simulator.Initialize()
+    start_task(simulator, station, hardware)
     garments = sum(g.count for g in scenario.garments)
     limit = scenario.simulation_duration
     pictures: list[Path] = []
@@ -201,16 +208,18 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
     bar = tqdm(total=round(limit), desc="washer-loading", unit="sim s",
                disable=not (progress and sys.stderr.isatty()))
     while status.mode != "done" and context.get_time() < limit:
-        simulator.AdvanceTo(context.get_time() + POLL_S)
+        advance_to(simulator, context.get_time() + POLL_S)
         bar.update(POLL_S)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
         if out_dir is not None and len(status.attempts) > seen_attempts:
             seen_attempts = len(status.attempts)
             pictures += write_grasp_picture(systems, context, status, out_dir, seen_attempts)
     bar.close()
-    truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
-    labels = Washer.from_scenario(scenario).classify(truth.positions, truth.garment_id) \
-        if garments else []
+    labels = None  # the garments' end states: ground truth, simulation only
+    if has_ground_truth(station):
+        truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
+        labels = Washer.from_scenario(scenario).classify(truth.positions, truth.garment_id) \
+            if garments else []
     if out_dir is not None:
         pictures += write_inspection_pictures(sequencer.reports(seq_context), out_dir)
         pictures += write_camera_pictures(station, station_context, out_dir)
@@ -226,13 +235,7 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
         **outcome,
         "recoveries": sum(len(a.corrections) for a in attempts),
         "recoveries_executed": sum(c.executed for a in attempts for c in a.corrections),
-        "garments_in_drum": labels.count("in_drum"),
-        "garments_partly_out": labels.count("partly_out"),
-        "garments_on_floor": labels.count("on_floor"),
-        "garments_left": labels.count("in_basket"),
-        "garments_elsewhere": labels.count("elsewhere"),
-        "all_loaded": garments > 0 and labels.count("in_drum") == garments,
-        "garment_states": labels,
+        **garment_states(labels, garments),
         "attempt_log": [attempt_record(a) for a in attempts],
         "end_reason": status.reason or f"time bound {limit:.0f} s reached",
         "mean_selection_time_s": round(float(np.mean(status.selection_time_s)), 4)
@@ -244,6 +247,18 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else None,
         "pictures": [p.name for p in pictures],
     }
+
+
+def garment_states(labels: list[str] | None, garments: int) -> dict:
+    """Where the garments ended (ground truth; every figure None in hardware mode)."""
+    counts = {"garments_in_drum": "in_drum", "garments_partly_out": "partly_out",
+              "garments_on_floor": "on_floor", "garments_left": "in_basket",
+              "garments_elsewhere": "elsewhere"}
+    if labels is None:
+        return {**dict.fromkeys(counts), "all_loaded": None, "garment_states": None}
+    return {**{key: labels.count(label) for key, label in counts.items()},
+            "all_loaded": garments > 0 and labels.count("in_drum") == garments,
+            "garment_states": labels}
 
 
 def attempt_record(attempt) -> dict:
@@ -323,6 +338,7 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     method = options.option("method") or DEFAULT_METHOD
     if method not in METHODS:
         raise ValueError(f"--method {method!r}: washer-loading takes one of {', '.join(METHODS)}")
+    options.one_episode_on_hardware()
     meshcat = make_meshcat(camera_W=(-0.9, -1.3, 1.9), target_W=(0.35, 0.2, 0.5))
     if options.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
@@ -337,10 +353,10 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
             start_recording(meshcat, live=options.meshcat)
         episodes.append(run_episode(episode, method, meshcat=meshcat if first else None,
                                     out_dir=out.out_dir if first else None,
-                                    progress=options.progress))
+                                    progress=options.progress, hardware=options.hardware))
         if first:
             out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
-        if options.progress:
+        if options.progress and options.hardware is None:
             e = episodes[-1]
             print(f"episode {k}: {e['garments_in_drum']}/{e['garments']} in the drum, "
                   f"{e['attempts']} attempts, {e['wall_time_s']:.0f} s", file=sys.stderr)
@@ -353,6 +369,7 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
         "real_time_factor": round(sim_time / wall_time, 4) if wall_time > 0 else None,
         "method": method,
         "episodes_run": len(episodes),
-        **summarize(episodes),
+        "hardware": options.hardware is not None,
+        **(summarize(episodes) if options.hardware is None else {}),
         "episodes": episodes,
     }

@@ -151,10 +151,14 @@ class LcmReceiver(LeafSystem):
         if new is not None:
             context.get_mutable_abstract_state(self._latched).set_value(new)
 
-    def _calc_status(self, context, output) -> None:
+    def channel_status(self, context) -> ChannelStatus:
+        """How old the latched message is at the context's time."""
         latched = self.latched(context)
         t = context.get_time()
         since = latched.received_time_s if latched.received_time_s is not None else \
             latched.start_time_s if latched.start_time_s is not None else t
-        output.set_value(ChannelStatus(self.channel, latched.message is not None,
-                                       max(0.0, t - since), self.timeout_s))
+        return ChannelStatus(self.channel, latched.message is not None, max(0.0, t - since),
+                             self.timeout_s)
+
+    def _calc_status(self, context, output) -> None:
+        output.set_value(self.channel_status(context))

@@ -19,7 +19,9 @@ from stations.hardware.receiver import LcmReceiver
 
 
 class WrenchReceiver(LcmReceiver):
-    """A wrist F/T reading from ``lcmt_force_torque`` (zero before the first).
+    """A wrist F/T reading from ``lcmt_force_torque``; NaN before the first and while the
+    channel is stale (older than its timeout), so that a force controller faults on it
+    instead of pressing on a reading it cannot trust.
 
     .. pydrake_system::
 
@@ -34,11 +36,15 @@ class WrenchReceiver(LcmReceiver):
         super().__init__(channel, lcmt_force_torque, lcm, check_force_torque,
                          timeout_s=timeout_s, poll_period_s=poll_period_s)
         self.DeclareVectorOutputPort("wrench", 6, self._calc,
-                                     prerequisites_of_calc={self.latched_ticket()})
+                                     prerequisites_of_calc={self.latched_ticket(),
+                                                            self.time_ticket()})
 
     def _calc(self, context, output) -> None:
         msg = self.message(context)
-        output.SetFromVector(np.zeros(6) if msg is None else wrench(msg))
+        if msg is None or self.channel_status(context).stale:
+            output.SetFromVector(np.full(6, np.nan))
+        else:
+            output.SetFromVector(wrench(msg))
 
 
 def add_wrench_interface(builder: DiagramBuilder, name: str, lcm: DrakeLcmInterface,

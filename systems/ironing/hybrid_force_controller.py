@@ -300,8 +300,13 @@ class HybridForceController(LeafSystem):
     def _filter(self, context, discrete_state) -> None:
         f = context.get_discrete_state(self._filter_index).get_value()
         f_new = self._force_W(context)
-        # A bad (non-finite) reading passes through unfiltered, and faults the law.
-        f = f + self._alpha * (f_new - f) if np.all(np.isfinite(f_new)) else f_new
+        # A bad (non-finite) reading — a stale F/T channel in hardware mode reads NaN —
+        # passes through unfiltered and faults the law; the first good one after it
+        # restarts the filter.
+        if not np.all(np.isfinite(f_new)) or not np.all(np.isfinite(f)):
+            f = f_new
+        else:
+            f = f + self._alpha * (f_new - f)
         discrete_state.set_value(self._filter_index, f)
 
     def _update(self, context, state) -> None:

@@ -94,6 +94,7 @@ class _Task:
     wait_until_s: float = 0.0
     next_mode: str = ""
     reports: tuple = field(default_factory=tuple)  # (time, kind, report) of each inspection
+    q_hold: np.ndarray | None = None  # held instead of q_inspect (the arm started elsewhere)
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,7 @@ class LoadingParams:
     max_corrections: int = 2  # per attempt
     max_candidates: int = 5
     floor_lean_deg: float = 20.0  # a floor pick's approach leans this far from vertical
+    start_pose_tolerance_rad: float = 0.02  # measured start vs q_inspect, per joint
 
     def __post_init__(self) -> None:
         if self.max_attempts < 1 or self.max_corrections < 0 or self.max_candidates < 1:
@@ -171,6 +173,7 @@ class LoadingSequencer(LeafSystem):
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * n)
         self._state = self.DeclareAbstractState(AbstractValue.Make(
             _Task(LoadingStatus(), wait_until_s=params.start_s, next_mode="locate_drum")))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._check_start_pose)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         tickets = {self.all_state_ticket(), self.time_ticket()}
         self.DeclareVectorOutputPort("arm_position", n, self._calc_arm,
@@ -192,6 +195,20 @@ class LoadingSequencer(LeafSystem):
 
     def _task(self, context: Context) -> _Task:
         return context.get_abstract_state(int(self._state)).get_value()
+
+    def _check_start_pose(self, context: Context, state: State) -> None:
+        """The task starts at the inspection pose, where the drum and floor references are
+        taken: an arm measured elsewhere (a hardware run, ARCHITECTURE §8) is held where it
+        is and the task ends with the reason, instead of jumping to ``q_inspect``."""
+        q = np.asarray(self._arm_state.Eval(context)[: self._n], dtype=float)
+        error = np.abs(q - self._q_inspect)
+        if error.max() <= self._params.start_pose_tolerance_rad:
+            return
+        joint = int(np.argmax(error))
+        task = self._done(self._task(context), (
+            f"the arm is not at the inspection pose (joint {joint} off by {error[joint]:.3f} "
+            f"rad > {self._params.start_pose_tolerance_rad} rad): move it there first"))
+        self._set(state, replace(task, q_hold=q.copy()))
 
     def _update(self, context: Context, state: State) -> None:
         task = self._task(context)
@@ -330,7 +347,7 @@ class LoadingSequencer(LeafSystem):
             s = min(context.get_time() - task.plan_start_s, task.plan.duration_s)
             output.SetFromVector(task.plan.arm_trajectory.value(s).ravel())
         else:
-            output.SetFromVector(self._q_inspect)
+            output.SetFromVector(self._q_inspect if task.q_hold is None else task.q_hold)
 
     def _calc_gripper(self, context: Context, output: BasicVector) -> None:
         task = self._task(context)

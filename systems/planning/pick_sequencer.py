@@ -84,7 +84,6 @@ class PickSequencer(LeafSystem):
         arm_name: str,
         tcp_frame_name: str,
         tcp_model_name: str,
-        q_initial: np.ndarray,
         params: PickParams | None = None,
         *,
         perceive_at_s: float = 0.3,
@@ -97,7 +96,6 @@ class PickSequencer(LeafSystem):
                 simulated one: the same system runs against hardware).
             arm_name, tcp_frame_name, tcp_model_name: the arm's model instance and the tool
                 frame (a parallel gripper's TCP: +z approach, +x closing axis).
-            q_initial: the arm's joint positions commanded until the first measurement.
             params: the pick motion (default `PickParams()`).
             perceive_at_s: when to read the grasp candidates.
             period_s: the update period of the state machine.
@@ -112,10 +110,8 @@ class PickSequencer(LeafSystem):
         self._tcp = plant.GetFrameByName(tcp_frame_name, plant.GetModelInstanceByName(
             tcp_model_name))
         n = plant.num_positions(self._arm)
-        q_initial = np.asarray(q_initial, dtype=float).reshape(-1)
-        if q_initial.shape != (n,):
-            raise ValueError(f"PickSequencer: q_initial has {q_initial.size} values, the arm "
-                             f"'{arm_name}' has {n} joints")
+        # Commanded until the simulator's initialization holds the measured configuration.
+        q_initial = plant.GetPositions(self._plant_context, self._arm)
         self._n = n
         self._params = params if params is not None else PickParams()
         self._perceive_at_s = float(perceive_at_s)
@@ -126,6 +122,7 @@ class PickSequencer(LeafSystem):
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * n)
         self._state = self.DeclareAbstractState(AbstractValue.Make(
             _TaskState(PickStatus(), None, q_initial.copy())))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._hold_measured)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         self.DeclareVectorOutputPort("arm_position", n, self._calc_arm,
                                      prerequisites_of_calc={self.all_state_ticket(),
@@ -145,6 +142,12 @@ class PickSequencer(LeafSystem):
 
     def _task(self, context: Context) -> _TaskState:
         return context.get_abstract_state(int(self._state)).get_value()
+
+    def _hold_measured(self, context: Context, state: State) -> None:
+        """Seeds the command from the measured arm (ARCHITECTURE §8): until its plan, the
+        arm holds where it is."""
+        state.get_mutable_abstract_state(int(self._state)).set_value(replace(
+            self._task(context), q_hold=self._arm_state.Eval(context)[: self._n].copy()))
 
     def _update(self, context: Context, state: State) -> None:
         task = self._task(context)

@@ -90,14 +90,13 @@ class UnfoldSequencer(LeafSystem):
     """
 
     def __init__(self, plant: MultibodyPlant, arm_name: str, tcp_frame_name: str,
-                 tcp_model_name: str, q_initial: np.ndarray, table_z_m: float,
+                 tcp_model_name: str, table_z_m: float,
                  params: PlaceParams | None = None, *, perceive_at_s: float = 0.5,
                  settle_s: float = 1.5, max_actions: int = 3, period_s: float = 0.05) -> None:
         """
         Args:
             plant: a finalized planning model of the station (not the simulated plant).
             arm_name, tcp_frame_name, tcp_model_name: the arm and its tool frame.
-            q_initial: the arm's joint positions commanded until the first measurement.
             table_z_m: the table top's height (the fingertips never go below it).
             params: the pick and place motion.
             perceive_at_s: the first perception; ``settle_s`` after each action the next.
@@ -117,10 +116,8 @@ class UnfoldSequencer(LeafSystem):
         self._tcp = plant.GetFrameByName(tcp_frame_name,
                                          plant.GetModelInstanceByName(tcp_model_name))
         self._n = plant.num_positions(self._arm)
-        q_initial = np.asarray(q_initial, dtype=float).reshape(-1)
-        if q_initial.shape != (self._n,):
-            raise ValueError(f"UnfoldSequencer: q_initial has {q_initial.size} values, the "
-                             f"arm '{arm_name}' has {self._n} joints")
+        # Commanded until the simulator's initialization holds the measured configuration.
+        q_initial = plant.GetPositions(self._plant_context, self._arm)
         self._table_z = float(table_z_m)
         self._params = params if params is not None else PlaceParams()
         self._settle_s = float(settle_s)
@@ -130,6 +127,7 @@ class UnfoldSequencer(LeafSystem):
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * self._n)
         self._state = self.DeclareAbstractState(AbstractValue.Make(
             _TaskState(UnfoldStatus(), None, 0.0, float(perceive_at_s), q_initial.copy())))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._hold_measured)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         timed = {self.all_state_ticket(), self.time_ticket()}
         self.DeclareVectorOutputPort("arm_position", self._n, self._calc_arm,
@@ -148,6 +146,12 @@ class UnfoldSequencer(LeafSystem):
 
     def _set(self, state: State, task: _TaskState) -> None:
         state.get_mutable_abstract_state(int(self._state)).set_value(task)
+
+    def _hold_measured(self, context: Context, state: State) -> None:
+        """Seeds the command from the measured arm (ARCHITECTURE §8): until its first
+        plan, the arm holds where it is."""
+        self._set(state, replace(self._task(context),
+                                 q_hold=self._arm_state.Eval(context)[: self._n].copy()))
 
     def _update(self, context: Context, state: State) -> None:
         task = self._task(context)

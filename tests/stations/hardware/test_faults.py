@@ -244,3 +244,26 @@ def test_image_array_checks():
                  compress=False)
     msg.images, msg.num_images = [bgr, depth], 2
     assert "only RGB, RGBA" in check_image_array(msg, expected)
+
+
+def test_a_stale_wrench_reads_nan_so_the_force_controller_faults_on_it():
+    lcm = memq_lcm()
+    station = make_station(scenario("ironing", cameras=()), hardware=True, lcm=lcm,
+                           hardware_params=HardwareParams(status_timeout_s=0.1))
+    simulator = Simulator(station)
+    context = simulator.get_mutable_context()
+    station.GetInputPort("arm.position").FixValue(context, np.zeros(N))
+    port = station.GetOutputPort("iron.wrench")
+    assert np.isnan(port.Eval(context)).all()  # nothing received yet
+    reading = np.array([0.1, -0.2, 0.3, 1.0, 2.0, -14.0])
+    for _ in range(5):
+        lcm.Publish("iron_WRENCH", force_torque_message(reading, 0.0).encode())
+        simulator.AdvanceTo(context.get_time() + 0.01)
+    np.testing.assert_allclose(port.Eval(context), reading)
+    simulator.AdvanceTo(context.get_time() + 0.08)  # silent, within the timeout
+    np.testing.assert_allclose(port.Eval(context), reading)
+    simulator.AdvanceTo(context.get_time() + 0.05)
+    assert np.isnan(port.Eval(context)).all()
+    lcm.Publish("iron_WRENCH", force_torque_message(-reading, 0.0).encode())
+    simulator.AdvanceTo(context.get_time() + 0.01)
+    np.testing.assert_allclose(port.Eval(context), -reading)

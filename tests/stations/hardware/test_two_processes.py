@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import random
 import subprocess
@@ -96,3 +97,57 @@ def test_client_drives_the_hardware_sim_process_and_sees_it_die(url, tmp_path):
         if robot.poll() is None:
             robot.kill()
             robot.wait(timeout=10)
+
+
+def _laundry(*args: str, log=None, stderr=None) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "diagrams.cli", *args], cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)}, stdout=subprocess.PIPE,
+        stderr=stderr if stderr is not None else log, text=True)
+
+
+def test_ironing_runs_against_the_hardware_sim_and_stops_when_it_dies(url, tmp_path):
+    """``laundry hardware-sim`` (the ironing station, cloth and cameras) and
+    ``laundry run ironing --hardware`` as two processes on loopback multicast: a short run
+    completes; a long one stops with the stale-status message when the robot is killed.
+    Both ends run at real-time rate 0.25, which the simulated cloth scene keeps up with."""
+    rate = "0.25"
+    buses = f"lcm_buses: {{default: {{lcm_url: '{url}'}}}}"
+    ironing = str(scenario_file("ironing"))
+    robot = _laundry("hardware-sim", "--scenario-file", ironing, "--scenario-name",
+                     "wrinkled", "--scenario-text", f"{{{buses}}}", "--realtime-rate", rate,
+                     log=(tmp_path / "hardware_sim.log").open("w"))
+    task = None
+    try:
+        short = _laundry("run", "ironing", "--hardware", "--realtime-rate", rate,
+                         "--startup-timeout", "120", "--no-progress", "--out",
+                         str(tmp_path / "short"), "--scenario-text",
+                         f"{{{buses}, simulation_duration: 0.5}}",
+                         stderr=subprocess.PIPE)
+        out, err = short.communicate(timeout=300)
+        assert short.returncode == 0, err
+        metrics = json.loads(out)
+        assert metrics["hardware"] is True and metrics["sim_time_s"] == pytest.approx(0.5)
+        assert metrics["ground_truth_wrinkle_height_m"] is None  # no ground truth on hardware
+        assert "every status channel delivered; measured arm [" in err
+
+        task = _laundry("run", "ironing", "--hardware", "--realtime-rate", rate,
+                        "--startup-timeout", "120", "--no-progress", "--out",
+                        str(tmp_path / "long"), "--scenario-text",
+                        f"{{{buses}, simulation_duration: 120}}", stderr=subprocess.PIPE)
+        line = task.stderr.readline()
+        while line and "every status channel delivered" not in line:
+            line = task.stderr.readline()
+        assert line, "the task never connected"
+        time.sleep(2.0)
+        robot.kill()
+        robot.wait(timeout=10)
+        out, err = task.communicate(timeout=120)
+        assert task.returncode == 3, err
+        assert "stale hardware status: arm_STATUS: no message for" in err
+        assert "the robot holds its last command" in err
+    finally:
+        for process in (robot, task):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.wait(timeout=10)

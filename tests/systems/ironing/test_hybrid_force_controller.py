@@ -210,3 +210,19 @@ def test_rotation_error_and_distance_to_path():
     path = np.array([[0, 0, 0.9], [1, 0, 0.9]])
     assert diff_ik.distance_to_path([0.5, 0.2, 0.0], path, [0, 0, 1]) == pytest.approx(0.2)
     assert diff_ik.distance_to_path([-1.0, 0.0, 0.9], path, [0, 0, 1]) == pytest.approx(1.0)
+
+
+def test_a_nan_wrench_stops_the_stroke_and_the_next_good_reading_restarts_the_filter():
+    """A stale F/T channel in hardware mode reads NaN (stations.hardware.wrench)."""
+    rig = make_rig()
+    _start_following(rig)
+    context = rig.fault.GetMyContextFromRoot(rig.root)
+    rig.fault.get_input_port(2).FixValue(context, np.full(6, np.nan))
+    rig.fault.get_input_port(1).FixValue(context, [1.0])
+    assert rig.run_until(lambda s: s.phase == "stopped", rig.root.get_time() + 0.3, 0.02)
+    assert "bad measurement" in rig.status().fault
+    z_stop = rig.sole_z()
+    rig.fault.get_input_port(1).FixValue(context, [0.0])  # good readings again
+    rig.simulator.AdvanceTo(rig.root.get_time() + 1.5)
+    assert rig.sole_z() > z_stop + 0.04, "lifted off the board"
+    assert np.isfinite(rig.status().force_z_N), "the low-pass filter recovered"

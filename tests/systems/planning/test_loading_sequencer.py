@@ -44,7 +44,7 @@ def _drum_report(world, outside_at=None):
                       **geometry)
 
 
-def _run(world, grasps, drum, floor, until_s):
+def _run(world, grasps, drum, floor, until_s, q_measured=None):
     builder = DiagramBuilder()
     seq = builder.AddSystem(LoadingSequencer(world["planner"], world["q_home"],
                                              world["params"]))
@@ -54,7 +54,8 @@ def _run(world, grasps, drum, floor, until_s):
     seq.GetInputPort("grasp_candidates").FixValue(c, grasps)
     seq.GetInputPort("drum_report").FixValue(c, drum)
     seq.GetInputPort("floor_report").FixValue(c, floor)
-    seq.GetInputPort("arm_state").FixValue(c, np.concatenate([world["q_home"], np.zeros(6)]))
+    q = world["q_home"] if q_measured is None else q_measured
+    seq.GetInputPort("arm_state").FixValue(c, np.concatenate([q, np.zeros(6)]))
     simulator = Simulator(diagram, context)
     modes = []
     t = 0.0
@@ -79,6 +80,18 @@ def test_a_covered_tag_stops_the_task_before_any_motion(world):
     _seq, _c, status, modes = _run(world, _grasps(world), drum, FloorReport(STATUS_OK, ""), 1.0)
     assert status.mode == "done" and "cannot locate the drum" in status.reason
     assert "execute" not in modes and status.attempts == ()
+
+
+def test_an_arm_measured_away_from_the_inspection_pose_is_held_there(world):
+    """A hardware run starting elsewhere ends at once, holding the measured configuration,
+    instead of jumping to the inspection pose."""
+    q = world["q_home"] + np.array([0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    seq, c, status, modes = _run(world, _grasps(world), _drum_report(world),
+                                 FloorReport(STATUS_OK, ""), 1.0, q_measured=q)
+    assert status.mode == "done" and "not at the inspection pose (joint 2 off by 0.100" \
+        in status.reason
+    assert "execute" not in modes
+    np.testing.assert_allclose(seq.GetOutputPort("arm_position").Eval(c), q)
 
 
 def test_an_empty_basket_ends_the_task(world):

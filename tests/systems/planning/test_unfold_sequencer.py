@@ -20,9 +20,10 @@ def setup():
     return model, plant, q0, table_top_z(scenario)
 
 
-def _run(setup, plan: UnfoldPlan, until_s: float, max_actions: int = 2):
+def _run(setup, plan: UnfoldPlan, until_s: float, max_actions: int = 2, q_measured=None):
     _model, plant, q0, table_z = setup
-    seq = UnfoldSequencer(plant, "arm", "grasp_center", "gripper", q0, table_z,
+    q0 = q0 if q_measured is None else q_measured
+    seq = UnfoldSequencer(plant, "arm", "grasp_center", "gripper", table_z,
                           perceive_at_s=0.1, settle_s=0.2, max_actions=max_actions)
     simulator = Simulator(seq)
     context = simulator.get_mutable_context()
@@ -38,6 +39,14 @@ def test_flat_or_empty_table_ends_without_moving(setup):
         assert s.mode == "done" and s.actions == 0 and s.reason.startswith(status)
         assert len(s.steps) == 1 and not s.steps[0].executed
         assert np.allclose(seq.GetOutputPort("arm_position").Eval(context), setup[2])
+
+
+def test_it_holds_the_arm_where_it_is_measured_at_the_start(setup):
+    """ARCHITECTURE §8: every command source is seeded from the measured state."""
+    q = setup[2] + np.linspace(0.05, 0.3, len(setup[2]))
+    seq, context, s = _run(setup, UnfoldPlan(ALREADY_UNFOLDED, "flat"), 0.5, q_measured=q)
+    assert s.mode == "done"
+    np.testing.assert_allclose(seq.GetOutputPort("arm_position").Eval(context), q)
 
 
 def test_an_ok_plan_is_picked_and_placed_up_to_the_action_limit(setup):
