@@ -22,7 +22,7 @@ real-time rate) in a subprocess on a loopback-only UDP multicast URL, then, from
 Prints a table and writes ``benchmarks/results/hardware.json``.
 
     .venv/bin/python benchmarks/hardware.py [--scenario bin_picking] [--commands 100]
-    .venv/bin/python benchmarks/hardware.py --control [--realtime-rate 1]
+    .venv/bin/python benchmarks/hardware.py --control [--realtime-rate 1] [--status-timeout 0.25]
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ from stations.scenario import scenario_file
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS = REPO / "benchmarks" / "results" / "hardware.json"
+ROBOT_LOG = REPO / "out" / "benchmarks" / "hardware_sim.log"  # the stand-in's stderr
 
 
 def _command(q: np.ndarray) -> bytes:
@@ -58,10 +59,11 @@ def _loopback_url() -> str:
     return f"udpm://239.255.76.67:{random.randint(7700, 7999)}?ttl=0"
 
 
-def control_rate(duration_s: float, realtime_rate: float) -> dict:
+def control_rate(duration_s: float, realtime_rate: float, status_timeout_s: float) -> dict:
     """The ironing diagram's control rate in simulation and in hardware mode (docstring)."""
     from diagrams.hardware_mode import HardwareMode
     from diagrams.ironing import IroningTaskParams, run_ironing
+    from stations.hardware import HardwareParams
     from stations.scenario import load_scenario
 
     url = _loopback_url()
@@ -70,6 +72,7 @@ def control_rate(duration_s: float, realtime_rate: float) -> dict:
     scenario = load_scenario(filename=scenario_file("ironing"), scenario_name="wrinkled",
                              scenario_text=text)
     params = IroningTaskParams()
+    ROBOT_LOG.parent.mkdir(parents=True, exist_ok=True)
     nominal_hz = 1.0 / params.controller.period_s
     rows = {}
     simulated = run_ironing(scenario, params, None)
@@ -80,10 +83,11 @@ def control_rate(duration_s: float, realtime_rate: float) -> dict:
          str(scenario_file("ironing")), "--scenario-name", "wrinkled", "--scenario-text",
          f"{{{buses}}}", "--realtime-rate", str(realtime_rate)],
         cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
-        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        stdout=subprocess.PIPE, stderr=ROBOT_LOG.open("w"), text=True)
     try:
         hardware = run_ironing(scenario, params, None, hardware=HardwareMode(
-            startup_timeout_s=120.0, realtime_rate=realtime_rate))
+            startup_timeout_s=120.0, realtime_rate=realtime_rate,
+            params=HardwareParams(status_timeout_s=status_timeout_s)))
     finally:
         robot.send_signal(2)  # SIGINT: the hardware-sim prints its timing and exits
         out, _ = robot.communicate(timeout=60)
@@ -93,6 +97,7 @@ def control_rate(duration_s: float, realtime_rate: float) -> dict:
                         "target_real_time_factor": realtime_rate,
                         "hardware_sim_real_time_factor": robot_timing.get("real_time_factor")}
     row = {"task": "ironing", "scenario": "wrinkled", "sim_time_s": duration_s,
+           "status_timeout_s": status_timeout_s,
            "nominal_control_rate_hz_of_diagram_time": nominal_hz, **rows}
     print(f"{'ironing':12s} {'control Hz (wall)':>18s} {'task RTF':>9s} {'robot RTF':>10s}")
     for name, r in rows.items():
@@ -112,9 +117,12 @@ def main() -> None:
                         help="measure the ironing diagram's control rate instead (see above)")
     parser.add_argument("--control-duration", type=float, default=10.0)
     parser.add_argument("--realtime-rate", type=float, default=1.0)
+    parser.add_argument("--status-timeout", type=float, default=0.25,
+                        help="the task side's status timeout, s (the interface's default)")
     args = parser.parse_args()
     if args.control:
-        _save("control_rate", control_rate(args.control_duration, args.realtime_rate))
+        _save("control_rate", control_rate(args.control_duration, args.realtime_rate,
+                                             args.status_timeout))
         return
     url = _loopback_url()
     if args.recv_buf_size:

@@ -32,7 +32,6 @@ from diagrams.camera_pictures import depth_to_colormap, label_to_colors
 from diagrams.hardware_mode import (
     HardwareMode,
     add_task_station,
-    advance_to,
     has_ground_truth,
     start_task,
 )
@@ -164,19 +163,19 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
     context = simulator.get_mutable_context()
     station_context = station.GetMyContextFromRoot(context)
     seq_context = sequencer.GetMyContextFromRoot(context)
-    start_task(simulator, station, hardware)
+    clock = start_task(simulator, station, hardware)
     scored = has_ground_truth(station)
     if scored:
         positions0 = station.GetOutputPort("cloth.positions").Eval(station_context
                                                                    ).reshape(-1, 3)
     limit = episode_duration_s(sequencer.params)
-    advance_to(simulator, PERCEIVE_AT_S + 0.06)  # the selection has been made
+    clock.advance_to(PERCEIVE_AT_S + 0.06)  # the selection has been made
     status: PickStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     if out_dir is not None:
         write_selection_pictures(station, station_context, selector,
                                  selector.GetMyContextFromRoot(context), status, out_dir)
     while status.mode != "done" and context.get_time() < limit:
-        advance_to(simulator, context.get_time() + 0.25)
+        clock.advance_to(context.get_time() + 0.25)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
     outcome = PickOutcome(
         method=method, seed=scenario.random_seed,

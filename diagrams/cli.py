@@ -2,7 +2,7 @@
 
 ``laundry run TASK [--seed N] [--episodes K] [--garments G] [--scenario-file F]
 [--scenario-name S] [--scenario-text YAML] [--out DIR] [--meshcat] [--hardware
-[--startup-timeout S] [--realtime-rate R]]``
+[--startup-timeout S] [--status-timeout S] [--realtime-rate R]]``
 
 ``laundry perceive METHOD INPUT [--out DIR] [--intrinsics fx,fy,cx,cy] [--camera-pose ...]``
 
@@ -32,6 +32,7 @@ from pathlib import Path
 from diagrams.hardware_mode import HardwareMode, HardwareStaleError, HardwareStartupError
 from diagrams.runner import RunOutputs
 from diagrams.task_run import RunOptions
+from stations.hardware import HardwareParams
 from stations.scenario import ScenarioError, load_scenario, scenario_file
 
 TASKS = ("washer-loading", "ironing", "bin-picking", "unfolding", "contour-tracing")
@@ -74,6 +75,9 @@ def _parser() -> argparse.ArgumentParser:
                           "`laundry hardware-sim` stands in for the robot)")
     run.add_argument("--startup-timeout", type=float, default=None,
                      help="--hardware: seconds to wait for the first status (default 10)")
+    run.add_argument("--status-timeout", type=float, default=None,
+                     help="--hardware: seconds of silence after which a status channel is "
+                          "stale (default 0.25; cameras: 10 frame periods at least)")
     run.add_argument("--realtime-rate", type=float, default=None,
                      help="--hardware: target real-time rate (default 1; a stand-in slower "
                           "than real time needs the same rate on both ends)")
@@ -140,12 +144,19 @@ def _extra_options(args: argparse.Namespace) -> tuple[tuple[str, str], ...]:
 
 
 def _hardware_mode(args: argparse.Namespace) -> HardwareMode | None:
+    given = [f"--{k.replace('_', '-')}" for k in ("startup_timeout", "realtime_rate",
+                                                  "status_timeout")
+             if getattr(args, k) is not None]
     if not args.hardware:
-        if args.realtime_rate is not None or args.startup_timeout is not None:
-            raise UsageError("--realtime-rate and --startup-timeout need --hardware")
+        if given:
+            raise UsageError(f"{', '.join(given)}: only with --hardware")
         return None
+    if args.status_timeout is not None and not args.status_timeout > 0:
+        raise UsageError(f"--status-timeout {args.status_timeout}: must be > 0")
+    params = None if args.status_timeout is None else HardwareParams(
+        status_timeout_s=args.status_timeout)
     return HardwareMode(startup_timeout_s=args.startup_timeout or 10.0,
-                        realtime_rate=args.realtime_rate or 1.0)
+                        realtime_rate=args.realtime_rate or 1.0, params=params)
 
 
 def run_task(args: argparse.Namespace) -> dict:

@@ -12,7 +12,7 @@ around ``make_station(scenario, meshcat, hardware=True)`` instead of the simulat
    configuration until their first plan);
 3. paces the diagram at ``realtime_rate`` (1 on a real robot; a slower stand-in such as
    ``laundry hardware-sim`` of a cloth scene may need both ends at the rate it achieves);
-4. stops it as soon as ``hardware_status`` is stale: :func:`advance_to` then raises
+4. stops it as soon as ``hardware_status`` is stale: :meth:`TaskClock.advance_to` raises
    :class:`HardwareStaleError` with the stale-status message, the task's command stream ends
    and the robot holds its last command.
 
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import sys
+import time
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -40,15 +41,8 @@ from stations.hardware import (
 from stations.scenario import Scenario
 from stations.station import make_station
 
-__all__ = [
-    "HardwareMode",
-    "HardwareStaleError",
-    "HardwareStartupError",
-    "add_task_station",
-    "advance_to",
-    "has_ground_truth",
-    "start_task",
-]
+__all__ = ["HardwareMode", "HardwareStaleError", "HardwareStartupError", "TaskClock",
+           "add_task_station", "has_ground_truth", "start_task"]
 
 
 @dc.dataclass(frozen=True)
@@ -88,9 +82,11 @@ def add_task_station(builder: DiagramBuilder, scenario: Scenario, meshcat: Meshc
     return builder.AddNamedSystem("station", station)
 
 
-def start_task(simulator: Simulator, station: Diagram, hardware: HardwareMode | None) -> None:
+def start_task(simulator: Simulator, station: Diagram, hardware: HardwareMode | None
+               ) -> TaskClock:
     """Initializes ``simulator`` of a task diagram (in hardware mode: steps 1–4 of the
-    module docstring; raises :class:`HardwareStartupError` on start-up timeout)."""
+    module docstring; raises :class:`HardwareStartupError` on start-up timeout) and returns
+    the clock to advance it with."""
     if hardware is not None:
         seeds = wait_for_first_status(station, simulator.get_mutable_context(),
                                       hardware.startup_timeout_s)
@@ -102,16 +98,53 @@ def start_task(simulator: Simulator, station: Diagram, hardware: HardwareMode | 
               f"running at real-time rate {hardware.realtime_rate:g}", file=sys.stderr,
               flush=True)
     simulator.Initialize()
+    return TaskClock(simulator, hardware)
 
 
-def advance_to(simulator: Simulator, time_s: float) -> None:
-    """``simulator.AdvanceTo(time_s)``; raises :class:`HardwareStaleError` (with the stale
-    channels) when the hardware status went stale on the way."""
-    status = simulator.AdvanceTo(time_s)
-    if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
-        raise HardwareStaleError(f"{status.message()} at t = "
-                              f"{simulator.get_context().get_time():.3f} s; the task stopped "
-                              "and the robot holds its last command")
+class TaskClock:
+    """Advances a task diagram; in hardware mode on the wall clock.
+
+    A task step that blocks (a perception taking seconds of wall time) must not make the
+    diagram race to catch up afterwards: the robot's messages keep arriving at their wall
+    rate, and a diagram running faster than real time would see them as stale. So in
+    hardware mode the diagram advances in ``SLICE_S`` steps, and whenever it has fallen more
+    than ``MAX_LAG_S`` of diagram time behind the wall clock it drops the lag (Drake's
+    ``Simulator.ResetStatistics`` restarts its real-time pacing): diagram time pauses while a
+    step blocks. ``paused_s`` is the diagram time given up that way.
+    """
+
+    SLICE_S = 0.02
+    MAX_LAG_S = 0.05
+
+    def __init__(self, simulator: Simulator, hardware: HardwareMode | None):
+        self._simulator = simulator
+        self._hardware = hardware
+        self.paused_s = 0.0
+        self._restart()
+
+    def _restart(self) -> None:
+        self._t0 = self._simulator.get_context().get_time()
+        self._wall0 = time.perf_counter()
+
+    def advance_to(self, time_s: float) -> None:
+        """``simulator.AdvanceTo(time_s)``; raises :class:`HardwareStaleError` (naming the
+        stale channels) when the hardware status went stale on the way."""
+        if self._hardware is None:
+            self._simulator.AdvanceTo(time_s)
+            return
+        context = self._simulator.get_context()
+        while context.get_time() < time_s:
+            status = self._simulator.AdvanceTo(min(time_s, context.get_time() + self.SLICE_S))
+            if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+                raise HardwareStaleError(
+                    f"{status.message()} at t = {context.get_time():.3f} s; the task stopped "
+                    "and the robot holds its last command")
+            lag = ((time.perf_counter() - self._wall0) * self._hardware.realtime_rate
+                   - (context.get_time() - self._t0))
+            if lag > self.MAX_LAG_S:
+                self.paused_s += lag
+                self._simulator.ResetStatistics()
+                self._restart()
 
 
 def has_ground_truth(station: Diagram) -> bool:

@@ -53,7 +53,6 @@ from diagrams.camera_pictures import write_camera_pictures
 from diagrams.hardware_mode import (
     HardwareMode,
     add_task_station,
-    advance_to,
     has_ground_truth,
     start_task,
 )
@@ -454,7 +453,7 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
         start_recording(meshcat, live=live)
     duration = scenario.simulation_duration
     start = time.perf_counter()
-    start_task(simulator, task.station, hardware)
+    clock = start_task(simulator, task.station, hardware)
     chunk = 0.25
     show = progress and sys.stderr.isatty()
     bar = tqdm(total=round(duration, 2), desc=label, unit="sim s", disable=not show,
@@ -463,7 +462,7 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
     t = 0.0
     while t < duration - 1e-9:
         t = min(duration, root.get_time() + chunk)
-        advance_to(simulator, t)
+        clock.advance_to(t)
         bar.update(chunk)
         s = task.supervisor.state(sup_context)
         if len(s.perceptions) > seen:  # score each perception against the ground truth
@@ -508,6 +507,8 @@ def run_ironing(scenario: Scenario, params: IroningTaskParams, out_dir: Path | N
         "control_rate_hz": round(len(times) / timing.wall_time_s, 2)
         if timing.wall_time_s > 0 else None,
         "hardware": hardware is not None,
+        # diagram time paused while a step blocked (hardware mode; diagrams.hardware_mode)
+        "hardware_paused_s": round(clock.paused_s, 3) if hardware is not None else None,
         "ground_truth_wrinkle_height_m": truth and [round(h, 5) for h in truth.heights_m],
         "ground_truth_wrinkle_field_max_rad": truth and [round(f, 5) for f in truth.field_max],
         "plan_reasons": [p.plan.reason for p in s.perceptions],

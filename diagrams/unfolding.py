@@ -40,7 +40,6 @@ from diagrams.camera_pictures import write_camera_pictures
 from diagrams.hardware_mode import (
     HardwareMode,
     add_task_station,
-    advance_to,
     has_ground_truth,
     start_task,
 )
@@ -177,7 +176,7 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
     context = simulator.get_mutable_context()
     station_context = station.GetMyContextFromRoot(context)
     seq_context = sequencer.GetMyContextFromRoot(context)
-    start_task(simulator, station, hardware)
+    clock = start_task(simulator, station, hardware)
     scored = has_ground_truth(station)
     model = station.GetSubsystemByName("cloth").model if scored else None
 
@@ -190,7 +189,7 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
     seen = 0
     status: UnfoldStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     while status.mode != "done" and context.get_time() < limit:
-        advance_to(simulator, min(limit, context.get_time() + POLL_S))
+        clock.advance_to(min(limit, context.get_time() + POLL_S))
         status = sequencer.GetOutputPort("status").Eval(seq_context)
         if len(status.steps) > seen:  # a perception: the cloth as the planner saw it
             if scored:

@@ -35,7 +35,6 @@ from diagrams.camera_pictures import write_camera_pictures
 from diagrams.hardware_mode import (
     HardwareMode,
     add_task_station,
-    advance_to,
     has_ground_truth,
     start_task,
 )
@@ -199,7 +198,7 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
     context = simulator.get_mutable_context()
     seq_context = sequencer.GetMyContextFromRoot(context)
     station_context = station.GetMyContextFromRoot(context)
-    start_task(simulator, station, hardware)
+    clock = start_task(simulator, station, hardware)
     garments = sum(g.count for g in scenario.garments)
     limit = scenario.simulation_duration
     pictures: list[Path] = []
@@ -208,7 +207,7 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
     bar = tqdm(total=round(limit), desc="washer-loading", unit="sim s",
                disable=not (progress and sys.stderr.isatty()))
     while status.mode != "done" and context.get_time() < limit:
-        advance_to(simulator, context.get_time() + POLL_S)
+        clock.advance_to(context.get_time() + POLL_S)
         bar.update(POLL_S)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
         if out_dir is not None and len(status.attempts) > seen_attempts:

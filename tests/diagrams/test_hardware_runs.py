@@ -94,7 +94,8 @@ def test_run_hardware_without_a_robot_exits_3_naming_the_silent_channels(capsys,
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["run", "bin-picking", "--realtime-rate", "0.5"], "need --hardware"),
+    (["run", "bin-picking", "--realtime-rate", "0.5"], "--realtime-rate: only with --hardware"),
+    (["run", "bin-picking", "--hardware", "--status-timeout", "0"], "must be > 0"),
     (["run", "bin-picking", "--hardware", "--realtime-rate", "-1"], "must be > 0"),
     (["run", "bin-picking", "--hardware", "--episodes", "2"], "one episode"),
     (["run", "bin-picking", "--hardware"], "pick with one --method"),

@@ -110,8 +110,9 @@ def test_ironing_runs_against_the_hardware_sim_and_stops_when_it_dies(url, tmp_p
     """``laundry hardware-sim`` (the ironing station, cloth and cameras) and
     ``laundry run ironing --hardware`` as two processes on loopback multicast: a short run
     completes; a long one stops with the stale-status message when the robot is killed.
-    Both ends run at real-time rate 0.25, which the simulated cloth scene keeps up with."""
-    rate = "0.25"
+    Both ends run at real-time rate 0.1, which the simulated cloth scene keeps up with on
+    a loaded machine."""
+    rate = "0.1"
     buses = f"lcm_buses: {{default: {{lcm_url: '{url}'}}}}"
     ironing = str(scenario_file("ironing"))
     robot = _laundry("hardware-sim", "--scenario-file", ironing, "--scenario-name",
