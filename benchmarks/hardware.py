@@ -39,8 +39,9 @@ from pathlib import Path
 
 import numpy as np
 from drake import lcmt_iiwa_command, lcmt_iiwa_status
-from pydrake.lcm import DrakeLcm
+from pydrake.lcm import DrakeLcm, DrakeLcmParams
 
+from stations.hardware import hardware_lcm_url
 from stations.scenario import scenario_file
 
 REPO = Path(__file__).resolve().parent.parent
@@ -111,8 +112,6 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="bin_picking", help="task whose `default` runs")
     parser.add_argument("--commands", type=int, default=100)
-    parser.add_argument("--recv-buf-size", type=int, default=0,
-                        help="LCM's recv_buf_size URL option, bytes (0: the system default)")
     parser.add_argument("--control", action="store_true",
                         help="measure the ironing diagram's control rate instead (see above)")
     parser.add_argument("--control-duration", type=float, default=10.0)
@@ -121,12 +120,11 @@ def main() -> None:
                         help="the task side's status timeout, s (the interface's default)")
     args = parser.parse_args()
     if args.control:
-        _save("control_rate", control_rate(args.control_duration, args.realtime_rate,
-                                             args.status_timeout))
+        _save(f"control_rate_{args.realtime_rate:g}", control_rate(
+            args.control_duration, args.realtime_rate, args.status_timeout))
         return
     url = _loopback_url()
-    if args.recv_buf_size:
-        url += f"&recv_buf_size={args.recv_buf_size}"
+    url = hardware_lcm_url(DrakeLcmParams(lcm_url=url))  # as the station opens it
     overrides = f"{{lcm_buses: {{default: {{lcm_url: '{url}'}}}}}}"
     duration_s = 8.0 + 0.05 * args.commands
     robot = subprocess.Popen(
@@ -173,7 +171,7 @@ def main() -> None:
     timing = json.loads(out.strip().splitlines()[-1])
     lat = np.asarray(latencies_ms)
     row = {
-        "scenario": args.scenario, "url": url, "recv_buf_size": args.recv_buf_size,
+        "scenario": args.scenario, "url": url,
         "commands": args.commands,
         "answered": len(latencies_ms),
         "latency_ms": {"median": round(float(np.median(lat)), 2),

@@ -8,6 +8,11 @@ scenario's ``lcm_buses`` and pumped by an ``LcmInterfaceSystem`` built on it.
 A bus at ``memq://null`` — the scenario default, which opts a *simulation* out of LCM — is
 opened at LCM's default URL ``udpm://239.255.76.67:7667?ttl=0`` (UDP multicast that never
 leaves the machine): a hardware station without a bus could never hear its robot.
+
+A UDP multicast URL without LCM's ``recv_buf_size`` option gets ``RECV_BUF_SIZE`` (4 MiB,
+capped by the kernel's ``net.core.rmem_max``): a camera's image array is hundreds of
+kilobytes in many datagrams, and the kernel's default receive buffer (about 200 kB) drops
+some of them whenever the process is busy for a moment, losing whole images.
 """
 
 from __future__ import annotations
@@ -19,13 +24,18 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.lcm import LcmBuses, LcmInterfaceSystem
 
 DEFAULT_HARDWARE_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+RECV_BUF_SIZE = 4 * 1024 * 1024
 
 
 def hardware_lcm_url(params: DrakeLcmParams) -> str:
-    """The URL a hardware-mode bus opens: the scenario's, or the default for ``memq://null``."""
-    if params.lcm_url in ("", LcmBuses.kLcmUrlMemqNull):
-        return DEFAULT_HARDWARE_LCM_URL
-    return params.lcm_url
+    """The URL a hardware-mode bus opens: the scenario's, or the default for
+    ``memq://null``; a ``udpm://`` one with ``recv_buf_size`` (module docstring)."""
+    url = params.lcm_url
+    if url in ("", LcmBuses.kLcmUrlMemqNull):
+        url = DEFAULT_HARDWARE_LCM_URL
+    if url.startswith("udpm://") and "recv_buf_size=" not in url:
+        url += ("&" if "?" in url else "?") + f"recv_buf_size={RECV_BUF_SIZE}"
+    return url
 
 
 def add_lcm_buses(
