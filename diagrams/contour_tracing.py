@@ -20,6 +20,11 @@ hand-over motions of Fig. 4 themselves (the hanging arm does not travel to the c
 contact between the two hands (filtered: they overlap near the held corner), cloth
 deformation and slip, the wrist F/T sensor (none in this station). The scenario's cameras
 are not rendered (the finger image comes from the stand-in; nothing else needs pictures).
+
+**Hardware mode** (``--hardware``): the station is the robot's LCM interface and the tracer
+reads the finger camera's ``rgb_image`` — the stand-in exists only in simulation. Against
+``laundry hardware-sim`` the finger camera sees the station's own XPBD cloth (if the
+scenario hangs one), which the tracer does not follow well yet (issue #7).
 """
 
 from __future__ import annotations
@@ -37,12 +42,15 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, State
 from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import ImageRgba8U
+from tqdm import tqdm
 
+from diagrams.hardware_mode import HardwareMode, add_task_station, start_task
 from diagrams.replay import make_meshcat, save_replay, start_recording
-from diagrams.runner import RunOutputs, make_simulator, simulate, wait_for_meshcat_viewer
+from diagrams.runner import RunOutputs, RunTiming, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
+from stations.planning_model import make_planning_model
 from stations.scenario import Scenario
-from stations.station import make_station, station_plant
+from stations.station import station_plant
 from systems.contour.acquisition import ShapeAcquisition, osawa_outline, shape_report
 from systems.contour.dual_arm import DualArmContourTracer, TaskParams, default_acquisition
 from systems.contour.finger_view import PinholeIntrinsics, gray_to_rgba, render_flat_cloth
@@ -56,6 +64,7 @@ VARSIGMAS = (50, 200)
 TRACING_FORCE_LIMIT_N = 5.0  # "lightly pinching" (§2)
 HANGING_FORCE_LIMIT_N = 40.0
 HOLD_INSET_M = 0.0  # the panel is held at its corner (the pinch point is the corner)
+FINGER_CAMERA = "finger_camera"
 
 
 class HangingFlatCloth(LeafSystem):
@@ -228,29 +237,58 @@ def tracing_scenario(scenario: Scenario) -> Scenario:
     return s
 
 
+def hardware_scenario(scenario: Scenario) -> Scenario:
+    """The scenario as a hardware run reads it: the robot's finger camera is the only camera
+    the tracer needs (no stand-in cloth, no other pictures)."""
+    from copy import deepcopy
+
+    if FINGER_CAMERA not in scenario.cameras:
+        raise ValueError(f"contour-tracing --hardware needs the camera '{FINGER_CAMERA}' in "
+                         "the scenario (the tracer reads its rgb_image)")
+    s = deepcopy(scenario)
+    s.cameras = {FINGER_CAMERA: s.cameras[FINGER_CAMERA]}
+    s.depth_noise = {k: v for k, v in s.depth_noise.items() if k == FINGER_CAMERA}
+    return s
+
+
 def build_contour_tracing(scenario: Scenario, shape: str, varsigma_px: int,
                           meshcat: Meshcat | None = None, task: TaskParams | None = None,
-                          outline_D: np.ndarray | None = None
-                          ) -> tuple[Diagram, Diagram, DualArmContourTracer, HangingFlatCloth]:
-    """The task diagram: station + tracer + world stand-in (module docstring)."""
+                          outline_D: np.ndarray | None = None,
+                          hardware: HardwareMode | None = None
+                          ) -> tuple[Diagram, Diagram, DualArmContourTracer,
+                                     HangingFlatCloth | None]:
+    """The task diagram: station + tracer + world stand-in (module docstring). With
+    ``hardware`` the station is the robot's LCM interface and the tracer reads the finger
+    camera's ``rgb_image`` instead of the stand-in (which is then None)."""
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", make_station(tracing_scenario(scenario),
-                                                             meshcat))
-    plant = station_plant(station)
+    station = add_task_station(builder, tracing_scenario(scenario) if hardware is None
+                               else hardware_scenario(scenario), meshcat, hardware)
+    model = make_planning_model(scenario)
+    plant = model.plant()
     tracing = TracingParams()
     geometry, intrinsics = station_camera(tracing.grip_width_m)
     local = LocalImageParams(camera=geometry, axis_margin_px=AXIS_MARGIN_PX)
     tracer = builder.AddNamedSystem("contour_tracer", DualArmContourTracer(
         plant, local=local, tracing=tracing, acquisition=default_acquisition(varsigma_px),
         task=task, intrinsics=intrinsics))
-    outline = osawa_outline(shape) if outline_D is None else outline_D
-    world = builder.AddNamedSystem("flat_cloth", HangingFlatCloth(
-        plant, outline, intrinsics, seed=scenario.random_seed, meshcat=meshcat))
-    builder.Connect(station.GetOutputPort("plant_state"), world.GetInputPort("plant_state"))
-    builder.Connect(tracer.GetOutputPort("regrasp_count"), world.GetInputPort("regrasp_count"))
-    builder.Connect(tracer.GetOutputPort("regrasp_point_W"),
-                    world.GetInputPort("regrasp_point_W"))
-    builder.Connect(world.GetOutputPort("finger_image"), tracer.GetInputPort("finger_image"))
+    tracer.planning_model = model  # keeps the plant's owner alive with the system
+    world = None
+    if hardware is None:
+        outline = osawa_outline(shape) if outline_D is None else outline_D
+        world = builder.AddNamedSystem("flat_cloth", HangingFlatCloth(
+            station_plant(station), outline, intrinsics, seed=scenario.random_seed,
+            meshcat=meshcat))
+        builder.Connect(station.GetOutputPort("plant_state"),
+                        world.GetInputPort("plant_state"))
+        builder.Connect(tracer.GetOutputPort("regrasp_count"),
+                        world.GetInputPort("regrasp_count"))
+        builder.Connect(tracer.GetOutputPort("regrasp_point_W"),
+                        world.GetInputPort("regrasp_point_W"))
+        builder.Connect(world.GetOutputPort("finger_image"),
+                        tracer.GetInputPort("finger_image"))
+    else:
+        builder.Connect(station.GetOutputPort(f"{FINGER_CAMERA}.rgb_image"),
+                        tracer.GetInputPort("finger_image"))
     for arm in ("tracing_arm", "hanging_arm"):
         builder.Connect(station.GetOutputPort(f"{arm}.state_estimated"),
                         tracer.GetInputPort(f"{arm}.state"))
@@ -293,35 +331,38 @@ def filter_hand_contacts(diagram: Diagram, station: Diagram, context: Context) -
 def run_contour_tracing(scenario: Scenario, shape: str, varsigma_px: int, *,
                         meshcat: Meshcat | None = None, progress: bool = False,
                         live: bool = False, task: TaskParams | None = None,
-                        outline_D: np.ndarray | None = None, duration_s: float | None = None):
+                        outline_D: np.ndarray | None = None, duration_s: float | None = None,
+                        hardware: HardwareMode | None = None):
     """Builds and simulates until the tracer is done or stopped (or ``duration_s``, default
     the scenario's ``simulation_duration`` as an upper bound). Returns (timing, status,
-    diagram, station, tracer, world, context)."""
+    diagram, station, tracer, world, context); ``world`` is None with ``hardware``."""
     diagram, station, tracer, world = build_contour_tracing(scenario, shape, varsigma_px,
-                                                            meshcat, task, outline_D)
+                                                            meshcat, task, outline_D, hardware)
     simulator = make_simulator(diagram, scenario)
     if live:
         simulator.set_target_realtime_rate(1.0)
     context = simulator.get_mutable_context()
-    filter_hand_contacts(diagram, station, context)
+    if hardware is None:
+        filter_hand_contacts(diagram, station, context)
     tracer_context = tracer.GetMyContextFromRoot(context)
     limit = scenario.simulation_duration if duration_s is None else duration_s
     if not np.isfinite(limit):
         raise ValueError("simulation_duration must be finite for a run")
     chunk = 2.0 * tracer.task_params.present_s
-    total_sim, total_wall, t = 0.0, 0.0, 0.0
-    while t < limit - 1e-9:
-        step = min(chunk, limit - t)
-        timing = simulate(simulator, step, progress=progress, label="contour-tracing")
-        total_sim += timing.sim_time_s
-        total_wall += timing.wall_time_s
-        t = context.get_time()
+    start = time.perf_counter()
+    clock = start_task(simulator, station, hardware)
+    bar = tqdm(total=round(limit, 2), desc="contour-tracing", unit="sim s", leave=False,
+               disable=not (progress and sys.stderr.isatty()))
+    while context.get_time() < limit - 1e-9:
+        step = min(chunk, limit - context.get_time())
+        clock.advance_to(context.get_time() + step)
+        bar.update(step)
         if tracer.GetOutputPort("status").Eval(tracer_context).mode in ("done", "stopped"):
             break
-    from diagrams.runner import RunTiming
-
+    bar.close()
     status = tracer.GetOutputPort("status").Eval(tracer_context)
-    return RunTiming(total_sim, total_wall), status, diagram, station, tracer, world, context
+    timing = RunTiming(context.get_time(), time.perf_counter() - start)
+    return timing, status, diagram, station, tracer, world, context
 
 
 # -- pictures -------------------------------------------------------------------------------
@@ -417,10 +458,6 @@ def metrics_of(status, shape: str, varsigma_px: int) -> dict:
 
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run contour-tracing``: the trace, its pictures, replay and metrics."""
-    if options.hardware is not None:
-        raise ValueError("contour-tracing --hardware: not yet; the tracer reads a stand-in "
-                         "finger image drawn from the simulated plant state (issue #7), not "
-                         "the finger camera's rgb_image, so it cannot run against a robot")
     shape, varsigma = _check_options(options)
     meshcat = make_meshcat(camera_W=(1.4, 0.9, 1.4), target_W=(0.3, -0.05, 0.75))
     if options.meshcat:
@@ -428,10 +465,12 @@ def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     start_recording(meshcat, live=options.meshcat)
     build_start = time.perf_counter()
     timing, status, *_ = run_contour_tracing(scenario, shape, varsigma, meshcat=meshcat,
-                                             progress=options.progress, live=options.meshcat)
+                                             progress=options.progress, live=options.meshcat,
+                                             hardware=options.hardware)
     out.files.append(save_replay(meshcat, out.out_dir / "replay.html"))
     metrics = {**timing.as_metrics(),
                "build_and_run_wall_s": round(time.perf_counter() - build_start, 3),
+               "hardware": options.hardware is not None,
                **metrics_of(status, shape, varsigma)}
     acq = status.acquisition
     pts = status.trace.points_m(_local_of(status))

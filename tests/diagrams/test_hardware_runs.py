@@ -10,6 +10,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.bin_picking import build_bin_picking
 from diagrams.cli import main
+from diagrams.contour_tracing import build_contour_tracing, hardware_scenario
 from diagrams.hardware_mode import HardwareMode, start_task
 from diagrams.hardware_sim import make_hardware_sim
 from diagrams.ironing import IroningTaskParams, build_ironing
@@ -36,6 +37,8 @@ def _scenario(task: str, name: str = "default"):
         *build_unfolding(s, hardware=h))),
     ("ironing", lambda s, h: (lambda t: (t.diagram, t.station))(
         build_ironing(_scenario("ironing", "wrinkled"), hardware=h))),
+    ("contour_tracing", lambda s, h: build_contour_tracing(s, "rectangle", 200,
+                                                           hardware=h)[:2]),
 ])
 def test_every_task_diagram_builds_around_the_hardware_station(task, build):
     diagram, station = build(_scenario(task), HardwareMode(lcm=memq_lcm()))
@@ -43,7 +46,8 @@ def test_every_task_diagram_builds_around_the_hardware_station(task, build):
     assert not station.HasOutputPort("cloth.ground_truth")
     # every command input of the station is driven by the task (nothing left unconnected)
     simulator = Simulator(diagram)
-    with pytest.raises(HardwareStartupError, match=r"no message within 0\.2 s on arm_STATUS"):
+    silent = r"no message within 0\.2 s on (tracing_)?arm_STATUS"
+    with pytest.raises(HardwareStartupError, match=silent):
         start_task(simulator, station, HardwareMode(startup_timeout_s=0.2))
 
 
@@ -99,7 +103,6 @@ def test_run_hardware_without_a_robot_exits_3_naming_the_silent_channels(capsys,
     (["run", "bin-picking", "--hardware", "--realtime-rate", "-1"], "must be > 0"),
     (["run", "bin-picking", "--hardware", "--episodes", "2"], "one episode"),
     (["run", "bin-picking", "--hardware"], "pick with one --method"),
-    (["run", "contour-tracing", "--hardware"], "contour-tracing --hardware: not yet"),
 ])
 def test_run_hardware_bad_options_exit_2(argv, message, capsys, tmp_path):
     code = main([*argv, "--scenario-text", MEMQ, "--out", str(tmp_path), "--no-progress"])
@@ -108,3 +111,11 @@ def test_run_hardware_bad_options_exit_2(argv, message, capsys, tmp_path):
     assert message in err
     assert not (tmp_path / "metrics.json").exists()
 
+
+
+def test_contour_tracing_on_hardware_needs_the_finger_camera():
+    scenario = _scenario("contour_tracing")
+    assert list(hardware_scenario(scenario).cameras) == ["finger_camera"]
+    del scenario.cameras["finger_camera"]
+    with pytest.raises(ValueError, match="needs the camera 'finger_camera'"):
+        hardware_scenario(scenario)
