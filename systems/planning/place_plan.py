@@ -2,9 +2,9 @@
 et al. §3.3: "a conventional pick and place operation").
 
 The pick is `systems.planning.pick_plan`'s top-down pick (over the pick point, straight
-down until the fingertips touch the table beside the top layer's edge, close, lift); then
-the tool carries the pinched layer at the lift height to above the place point, lowers it
-to ``place_height_m`` above the table, opens, rises clear of the placed layer, and draws
+down until the fingertips reach the layer under the picked one, or the table; close, lift);
+then the tool carries the pinched layer at the lift height to above the place point, lowers
+it to ``place_height_m`` above the table, opens, rises clear of the placed layer, and draws
 back toward the arm. The closing axis lies along the unfolding direction (pick → place), so
 the fingers close across the top layer's free edge. The pick is straight down; while
 carrying and placing, the tool may tilt up to ``max_place_tilt_deg`` from vertical, which
@@ -65,9 +65,16 @@ def grasp_frame(pick_W: np.ndarray, place_W: np.ndarray) -> np.ndarray:
 
 
 def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float,
-                       params: PlaceParams) -> list[ToolTarget] | str:
+                       params: PlaceParams, grasp_z_m: float | None = None
+                       ) -> list[ToolTarget] | str:
     """The tool path of the pick at ``pick_W`` and the place at ``place_W`` on a table whose
-    top is at ``table_z_m``; or the reason there is none."""
+    top is at ``table_z_m``; or the reason there is none.
+
+    ``grasp_z_m`` (world z), when given, is where the fingertips close: the top of the layer
+    under the picked one, so that the closing fingers sweep the top layer together into the
+    gap and pass over the layer beneath (closing at the table would gather both and drag
+    the whole garment); never below the table plus 1 mm. Without it the fingertips go
+    ``pick.grasp_depth_m`` below ``pick_W``."""
     pick_W = np.asarray(pick_W, float).reshape(3)
     place_W = np.asarray(place_W, float).reshape(3)
     if not (np.all(np.isfinite(pick_W)) and np.all(np.isfinite(place_W))):
@@ -75,6 +82,10 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
     R = grasp_frame(pick_W, place_W)
     tcp_off = params.pick.tcp_above_fingertips_m
     pick = replace(params.pick, min_tcp_z_m=table_z_m + 0.001 + tcp_off)
+    if grasp_z_m is not None and np.isfinite(grasp_z_m):
+        pick = replace(pick, grasp_depth_m=0.0,
+                       approach_height_m=pick.approach_height_m + pick_W[2] - grasp_z_m)
+        pick_W = np.array([pick_W[0], pick_W[1], grasp_z_m])
     targets = pick_targets(pick_W, R, pick)
     if isinstance(targets, str):
         return targets
@@ -107,11 +118,13 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
 
 def plan_pick_place(plant: MultibodyPlant, context: Context, arm: ModelInstanceIndex,
                     tcp: Frame, pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float,
-                    params: PlaceParams | None = None) -> ArmPlanResult:
+                    params: PlaceParams | None = None, grasp_z_m: float | None = None
+                    ) -> ArmPlanResult:
     """The pick and place from ``arm``'s positions in ``context``: a plan, or no plan with
-    the reason (which tool point had no IK solution)."""
+    the reason (which tool point had no IK solution). ``grasp_z_m``: see
+    :func:`pick_place_targets`."""
     params = params if params is not None else PlaceParams()
-    targets = pick_place_targets(pick_W, place_W, table_z_m, params)
+    targets = pick_place_targets(pick_W, place_W, table_z_m, params, grasp_z_m)
     if isinstance(targets, str):
         return ArmPlanResult(None, targets)
     return follow_tool_targets(plant, context, arm, tcp, targets, params.pick.speeds,

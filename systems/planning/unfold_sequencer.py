@@ -6,7 +6,9 @@ Modes (abstract state, advanced by a periodic unrestricted update):
 * ``wait`` — hold the arm until the next perception time (the cloth has settled and the
   camera has rendered it);
 * ``perceive`` is instantaneous: the unfold planner's plan is read once (timed). ``ok`` →
-  the pick and place is planned (`systems.planning.place_plan`) and executed; ``already
+  the pick and place is planned (`systems.planning.place_plan`; the fingertips close at the
+  plan's ``grasp_W``, on the layer under the picked one; a place out of reach is moved back
+  toward the pick, ``PLACE_FRACTIONS``) and executed; ``already
   unfolded`` or ``no garment`` → ``done``; a failed stage or an unreachable pick or place →
   ``done`` with the reason;
 * ``execute`` — follow the motion plan; then ``wait`` ``settle_s`` and perceive again, until
@@ -29,6 +31,24 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.place_plan import PlaceParams, plan_pick_place
 from systems.unfolding.planner import ALREADY_UNFOLDED, NO_GARMENT, OK, UnfoldPlan
+
+# Ours: when the mirrored place point is out of the arm's reach, the place is moved back
+# toward the pick, to these fractions of the pick → place distance: a fold laid back most
+# of the way covers more than one left folded.
+PLACE_FRACTIONS = (1.0, 0.85, 0.7, 0.55)
+
+
+def shortened_places(pick_W: np.ndarray, place_W: np.ndarray,
+                     fractions: tuple[float, ...]) -> list[np.ndarray]:
+    """The place points pick + f (place − pick) for each fraction f (in order), at the
+    place point's height."""
+    pick_W, place_W = np.asarray(pick_W, float), np.asarray(place_W, float)
+    out = []
+    for f in fractions:
+        p = pick_W + f * (place_W - pick_W)
+        p[2] = place_W[2]
+        out.append(p)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,9 +207,13 @@ class UnfoldSequencer(LeafSystem):
         if status.actions >= self._max_actions:
             return finish(f"{self._max_actions} actions made (the limit)")
         start = time.perf_counter()
-        self._plant.SetPositions(self._plant_context, self._arm, q)
-        motion = plan_pick_place(self._plant, self._plant_context, self._arm, self._tcp,
-                                 plan.pick_W, plan.place_W, self._table_z, self._params)
+        for place_W in shortened_places(plan.pick_W, plan.place_W, PLACE_FRACTIONS):
+            self._plant.SetPositions(self._plant_context, self._arm, q)
+            motion = plan_pick_place(self._plant, self._plant_context, self._arm, self._tcp,
+                                     plan.pick_W, place_W, self._table_z, self._params,
+                                     grasp_z_m=float(plan.grasp_W[2]))
+            if motion.success:
+                break
         motion_s = time.perf_counter() - start
         if not motion.success:
             step = replace(step, motion_time_s=motion_s)

@@ -184,3 +184,21 @@ def highest_region(medians: np.ndarray) -> int:
     if medians.size <= 1 or not np.isfinite(medians[1:]).any():
         return 0
     return 1 + int(np.nanargmax(medians[1:]))
+
+
+def layer_rise(medians: np.ndarray, labels: np.ndarray, top: int, min_area_px: float
+               ) -> float:
+    """How far the highest region ``top`` rises above the lowest layer [m]: its median
+    minus the lowest median of the other regions at least ``min_area_px`` large (0 when
+    there is none).
+
+    Against the lowest region, not the median of all other pixels: a flap that is larger
+    than the part it covers overhangs onto the table, and the flap's own parts (split by the
+    hinge's bulge or the watershed) then make up most of "the rest", whose median is the
+    flap's height again; the layer a fold lies on is the lowest one."""
+    areas = np.bincount(labels.ravel(), minlength=len(medians))
+    others = [k for k in range(1, len(medians))
+              if k != top and areas[k] >= min_area_px and np.isfinite(medians[k])]
+    if top == 0 or not others:
+        return 0.0
+    return float(medians[top] - min(medians[k] for k in others))

@@ -11,7 +11,8 @@ direction. To obtain the place point, the pick point is mirrored using the fold 
 mirroring axis."
 
 The garment outline the paths are checked against is the approximated polygon's edges. Ties
-in B (equal to 1e-12 m) go to the shorter path. The contour of the highest cluster is that of
+in B go to the edge that lies highest (the fold's hinge), then to the
+shorter path (:func:`unfolding_direction`). The contour of the highest cluster is that of
 its largest connected part (OpenCV ``findContours``, boundary pixel centres), and the
 unfolding direction is the whole line through the centroid along the chosen path, so the
 pick may lie behind the centroid (as it does when the fold edge is one side of the region).
@@ -77,13 +78,47 @@ def candidate_paths(centroid: np.ndarray, polygon: np.ndarray, D: np.ndarray,
     return out
 
 
-def unfolding_direction(paths: list[CandidatePath]) -> int | None:
-    """Index (into ``paths``) of the valid path of lowest bumpiness, or None."""
+def edge_height(height: np.ndarray, mask: np.ndarray, a: np.ndarray, b: np.ndarray,
+                band_px: float) -> float:
+    """The median height [m] of the garment pixels within ``band_px`` of the polygon edge
+    a–b (pixels ``[row, col]``; NaN if none): how high the cloth lies along that edge."""
+    rows, cols = np.nonzero(mask & np.isfinite(height))
+    if rows.size == 0:
+        return float("nan")
+    p = np.column_stack([rows, cols]).astype(np.float64)
+    ab = b - a
+    t = np.clip(((p - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    near = np.linalg.norm(p - (a + t[:, None] * ab), axis=1) <= band_px
+    return float(np.median(height[rows[near], cols[near]])) if near.any() else float("nan")
+
+
+def unfolding_direction(paths: list[CandidatePath], tie_m: float = 1e-12,
+                        edge_heights: np.ndarray | None = None) -> int | None:
+    """Index (into ``paths``) of the valid path of lowest bumpiness (§3.3), or None.
+
+    Paths whose B is within ``tie_m`` of the lowest are tied. A flap larger than the part
+    it covers overhangs it, and its two layers then reach the outline along the flap's sides
+    as well as along the fold edge: every such path stays in the highest region, B = 0.
+    (A wider tie, half a layer, also ties short edges at the hinge's ends, whose cloth lies
+    high too, with the fold edge: measured worse.) Ours: the tie goes to the path whose edge
+    lies highest
+    (``edge_heights``, per polygon edge: the planner passes :func:`edge_height` × the edge's
+    length): along the fold edge the cloth turns over the rounded hinge, above the flat
+    layers; without heights, or among equal
+    ones, to the shorter path."""
     valid = [i for i, p in enumerate(paths) if p.valid and np.isfinite(p.B)]
     if not valid:
         return None
-    return min(valid, key=lambda i: (round(paths[i].B, 12),
-                                     float(np.linalg.norm(paths[i].end - paths[i].start))))
+    best = min(paths[i].B for i in valid)
+    tied = [i for i in valid if paths[i].B - best <= tie_m]
+
+    def high(i: int) -> float:
+        if edge_heights is None or not np.isfinite(edge_heights[paths[i].edge]):
+            return 0.0
+        return -float(edge_heights[paths[i].edge])
+
+    return min(tied, key=lambda i: (high(i), round(paths[i].B, 12),
+                                    float(np.linalg.norm(paths[i].end - paths[i].start))))
 
 
 def pick_point(path: CandidatePath, region: np.ndarray) -> np.ndarray | None:

@@ -6,9 +6,10 @@ Statuses:
 * ``"ok"``: a pick point on the highest region and its place point, mirrored about the fold
   edge;
 * ``"already unfolded"``: nothing lies on top of the garment. A fold lays (at least) one more
-  layer over the garment, so the highest region of §3.2 must rise above the rest of the
-  garment — its median height against the median height of every other garment pixel — by
-  at least the layer threshold ``max(min_layer_m, noise_sigma_factor · σ_t)``, σ_t the depth
+  layer over the garment, so the highest region of §3.2 must rise above the layer it lies
+  on — its median height against the lowest median of the other regions (at least
+  ``min_region_area_m2`` large; :func:`~systems.unfolding.clustering.layer_rise`) — by at
+  least the layer threshold ``max(min_layer_m, noise_sigma_factor · σ_t)``, σ_t the depth
   noise measured on the table around the garment (``garment_points.plane_noise``): one thin
   layer with noise-free depth, more on a noisy frame; a garment whose clustering finds a
   single region is flat too;
@@ -37,6 +38,7 @@ from systems.unfolding.clustering import (
     clustered_depth,
     fill_from_nearest,
     highest_region,
+    layer_rise,
     merge_layer_regions,
     normalise_to_8bit,
     watershed_regions,
@@ -57,11 +59,13 @@ from systems.unfolding.outline import (
     offset_polygon,
     outer_contour,
     pixel_boundary_offsets,
+    polygon_edges,
 )
 from systems.unfolding.params import UnfoldParams
 from systems.unfolding.pick_place import (
     CandidatePath,
     candidate_paths,
+    edge_height,
     pick_point,
     place_point,
     region_centroid,
@@ -84,7 +88,9 @@ _NO_IMAGE = np.zeros((0, 0, 3), np.uint8)
 class UnfoldPlan:
     """The result of :func:`plan_unfold` (see the module docstring for statuses and units).
 
-    Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,);
+    Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,); ``grasp_W``
+    (3,), the pick point at the height of the layer under the highest region (the lowest
+    region's median: where the fingertips close to gather the top layer alone);
     ``pick_px``, ``place_px`` (2,); ``fold_edge_px`` (2, 2) and ``fold_edge_W`` (2, 3), the
     fold edge's two endpoints; the stage booleans ``segmentation`` (a garment polygon),
     ``clustering`` (a highest region) and ``pick_place`` (a pick and place point); the
@@ -99,6 +105,7 @@ class UnfoldPlan:
     status: str
     reason: str = ""
     pick_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    grasp_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     place_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     pick_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
     place_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
@@ -283,8 +290,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     D, medians = clustered_depth(H, labels)
     top = highest_region(medians)
     region = labels == top
-    rest = mask & ~region
-    rise = float(medians[top] - np.median(H[rest])) if rest.any() else 0.0
+    rise = layer_rise(medians, labels, top, params.min_region_area_m2 / frame.cell_m**2)
     info.update(height_range_m=(lo, hi), n_basins=n_basins,
                 n_regions=int(np.isfinite(medians[1:]).sum()),
                 highest_median_m=float(medians[top]), rise_m=rise,
@@ -298,7 +304,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     if rise < threshold:
         return UnfoldPlan(
             ALREADY_UNFOLDED,
-            f"the highest region rises {1000 * rise:.1f} mm above the rest of the garment "
+            f"the highest region rises {1000 * rise:.1f} mm above the lowest region "
             f"(< the layer threshold {1000 * threshold:.1f} mm = max(min_layer_m, "
             f"{params.noise_sigma_factor:g} × the table's depth noise "
             f"{1000 * info['plane_sigma_m']:.2f} mm)): nothing lies folded on top",
@@ -308,7 +314,13 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     t2 = time.perf_counter()
     centroid = region_centroid(region)
     paths = candidate_paths(centroid, polygon, D, params.sample_spacing_m / frame.cell_m)
-    chosen = unfolding_direction(paths)
+    edges = polygon_edges(polygon)
+    band_px = params.step_band_m / frame.cell_m
+    # The hinge runs along the whole fold edge: the tie-break weighs each edge's height by
+    # its length, so that the short edges at the hinge's ends do not win it.
+    heights = np.array([edge_height(H, mask, a, b, band_px) * float(np.linalg.norm(b - a))
+                        for a, b in edges])
+    chosen = unfolding_direction(paths, edge_heights=heights)
     pick = None if chosen is None else pick_point(paths[chosen], region)
     info["time_pick_place_s"] = time.perf_counter() - t2
     if chosen is None or pick is None:
@@ -323,6 +335,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     place = place_point(pick, edge)
     return UnfoldPlan(
         OK, "", pick_W=frame.to_world(pick, medians[top])[0], place_W=frame.to_world(place)[0],
+        grasp_W=frame.to_world(pick, medians[top] - rise)[0],
         pick_px=pick, place_px=place, fold_edge_px=edge, fold_edge_W=frame.to_world(edge),
         segmentation=True, clustering=True, pick_place=True,
         paths_image=paths_picture(D, labels, polygon, paths, chosen, pick, place),

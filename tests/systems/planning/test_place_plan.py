@@ -89,3 +89,26 @@ def test_a_place_beyond_the_vertical_reach_is_made_with_a_tilted_tool(setup):
     assert tilt[phases.index("close")] < 2.5
     assert tilt[phases.index("release")] <= PlaceParams().max_place_tilt_deg + 0.5
     assert np.allclose(poses[phases.index("release")].translation()[:2], place[:2], atol=2e-3)
+
+
+def test_the_fingertips_close_at_the_given_grasp_height():
+    """With ``grasp_z_m`` (the layer under the picked one) the fingertips close there, not
+    at the table, and never below the table plus 1 mm."""
+    from systems.planning.place_plan import pick_place_targets
+
+    params = PlaceParams()
+    tip = params.pick.tcp_above_fingertips_m
+    table_z = 0.75
+    pick, place = np.array([0.55, 0.08, table_z + 0.008]), np.array([0.40, -0.12, table_z])
+
+    def close_z(grasp_z):
+        targets = pick_place_targets(pick, place, table_z, params, grasp_z)
+        i = [t.phase for t in targets].index("close")
+        return targets[i - 1].p_WT[2], targets[0].p_WT[2]
+
+    at, pre = close_z(table_z + 0.004)
+    assert at == pytest.approx(table_z + 0.004 + tip)
+    assert pre == pytest.approx(close_z(None)[1]), "the approach starts where it did"
+    assert close_z(None)[0] == pytest.approx(table_z + 0.001 + tip)
+    assert close_z(table_z - 0.01)[0] == pytest.approx(table_z + 0.001 + tip)
+

@@ -66,3 +66,12 @@ def test_an_unreachable_plan_ends_with_the_reason(setup):
                       place_W=np.array([1.2, 0.0, table_z]), pick_place=True)
     _, _, s = _run(setup, plan, 0.5)
     assert s.mode == "done" and s.actions == 0 and "no motion" in s.reason
+
+
+def test_shortened_places_run_back_along_pick_to_place():
+    from systems.planning.unfold_sequencer import shortened_places
+
+    pick, place = np.array([0.5, 0.0, 0.76]), np.array([0.5, 0.4, 0.75])
+    out = shortened_places(pick, place, (1.0, 0.5))
+    np.testing.assert_allclose(out[0], place)
+    np.testing.assert_allclose(out[1], [0.5, 0.2, 0.75])

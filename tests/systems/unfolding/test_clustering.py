@@ -107,3 +107,15 @@ def test_a_flat_garment_is_one_region():
     h = 0.005 + rng.normal(0, 0.0015, (60, 80))
     labels = _regions(h)
     assert labels.max() == 1 and (labels == 1).all()
+
+
+def test_layer_rise_is_against_the_lowest_layer_not_the_rest():
+    """A flap overhanging what it covers: the flap over the garment (label 1, 8 mm), the
+    flap's own hinge part (label 2, 9 mm, most of "the rest") and the overhang on the table
+    (label 3, 4 mm); a speck (label 4) below the minimum area does not count."""
+    labels = np.zeros((10, 10), np.int32)
+    labels[:4], labels[4:8], labels[8:], labels[9, 9] = 1, 2, 3, 4
+    medians = np.array([np.nan, 0.008, 0.009, 0.004, 0.0])
+    assert mut.layer_rise(medians, labels, 2, 5) == pytest.approx(0.005)
+    assert mut.layer_rise(medians, labels, 2, 1) == pytest.approx(0.009)
+    assert mut.layer_rise(medians, np.where(labels > 0, 2, 0), 2, 5) == 0.0

@@ -79,3 +79,27 @@ def test_place_is_mirrored_about_the_fold_edge_line_not_its_midpoint():
     np.testing.assert_allclose(mut.place_point(np.array([11.0, 10.0]), edge), [-12.0, 10.0])
     oblique = np.array([[0.0, 0.0], [10.0, 10.0]])
     np.testing.assert_allclose(mut.place_point(np.array([2.0, 8.0]), oblique), [8.0, 2.0])
+
+
+def test_tied_paths_go_to_the_edge_that_lies_highest():
+    """A flap larger than what it covers: its two layers reach the outline along its sides
+    too, so several paths have B ≈ 0; the fold edge is the one along the raised hinge."""
+    side = mut.CandidatePath(0, np.zeros(2), np.array([0.0, 4.0]), True, 0.0)
+    fold = mut.CandidatePath(1, np.zeros(2), np.array([0.0, 10.0]), True, 0.0005)
+    step = mut.CandidatePath(2, np.zeros(2), np.array([0.0, 2.0]), True, 0.004)
+    heights = np.array([0.008, 0.014, 0.020])
+    assert mut.unfolding_direction([side, fold, step], 0.001, heights) == 1
+    # Beyond the tie, the lowest bumpiness still decides; without heights, the shorter.
+    assert mut.unfolding_direction([side, fold, step], 0.0001, heights) == 0
+    assert mut.unfolding_direction([side, fold, step], 0.001) == 0
+
+
+def test_edge_height_is_the_median_along_the_edge():
+    H = np.full((20, 20), 0.005)
+    H[:3, :] = 0.012  # a raised band along the top edge
+    mask = np.ones((20, 20), bool)
+    top = mut.edge_height(H, mask, np.array([-0.5, -0.5]), np.array([-0.5, 19.5]), 2.0)
+    left = mut.edge_height(H, mask, np.array([-0.5, -0.5]), np.array([19.5, -0.5]), 2.0)
+    assert top == pytest.approx(0.012)
+    assert left == pytest.approx(0.005)
+    assert np.isnan(mut.edge_height(H, np.zeros_like(mask), H[0, :2] * 0, H[0, :2] * 0, 2.0))
