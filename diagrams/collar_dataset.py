@@ -27,7 +27,8 @@ the surface point under it (the ideal depth back-projected into the world) is ne
 of that polo's ``Part.COLLAR`` particles. So only the visible collar counts, and occluding
 cloth (a fold, another garment) is left out. The box is the bounding box of a polo's collar
 pixels, kept when at least :data:`MIN_VISIBLE_PX` of them are visible; an image with no such
-collar is drawn again (a new crumple, up to :data:`MAX_ATTEMPTS` times).
+collar, or a crumple that cannot be laid out clear of the station, is drawn again (a new
+crumple, up to :data:`MAX_ATTEMPTS` times).
 
 **Files** (one folder per subset)::
 
@@ -455,11 +456,20 @@ def _generate_image(scenes: CollarScenes, out: Path, subset: str, index: int, se
                     ) -> dict:
     t0 = time.perf_counter()
     plan = plan_image(subset, index, seed, scenes.table_top_W)
+    last, failure = None, None
     for attempt in range(MAX_ATTEMPTS):
-        image = scenes.render(plan, attempt)
-        collars = annotate(image)
-        if collars:
+        try:
+            image = scenes.render(plan, attempt)
+        except ValueError as err:  # no drop clear of the station: draw the next crumple
+            failure = err
+            continue
+        last = attempt, image, annotate(image)
+        if last[2]:
             break
+    if last is None:
+        raise ValueError(f"{subset} image {index}: no drop in {MAX_ATTEMPTS} attempts "
+                         f"({failure})")
+    attempt, image, collars = last
     stem = f"{index:04d}"
     files = {"rgb": f"{stem}_rgb.png", "depth": f"{stem}_depth.png",
              "label": f"{stem}_label.png"}

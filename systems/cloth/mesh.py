@@ -3,12 +3,17 @@
 A `ClothMesh` is topology plus labels; it carries no material. Every particle has a
 garment id (which garment of a scene it belongs to) and a part label (`Part`), so that
 benchmarks can score e.g. collar detection against the particles labelled `COLLAR`.
+
+Most garments are one ply lying flat. A piece sewn onto the panel and folded down over it
+(a polo's collar) is a second *ply*: its particles lie on the panel in the rest shape, one
+cloth thickness above it, and share the seam's particles with the panel.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
+from functools import cached_property
 
 import numpy as np
 
@@ -29,17 +34,25 @@ class Part(IntEnum):
 
 PART_NAMES: dict[int, str] = {p.value: p.name.lower() for p in Part}
 
+_PLY_APART_M = 1.0e3
+"""How far apart `ClothMesh.neighbour_layout` moves successive plies: beyond any garment."""
+
 
 @dataclass(frozen=True)
 class ClothMesh:
     """A triangle mesh of particles.
 
     Attributes:
-        rest_positions: (N, 3) m, the flat rest layout (z = 0, x/y = ``uv``).
-        triangles: (T, 3) int, counter-clockwise in ``uv``.
-        uv: (N, 2) m, the flat pattern coordinates (warp along u, weft along v).
+        rest_positions: (N, 3) m, the rest layout: x/y = ``uv``; z = 0 on the panel (ply 0)
+            and above it for a ply folded over it (a collar lies one thickness up).
+        triangles: (T, 3) int, counter-clockwise in ``uv`` on ply 0; a ply folded over the
+            panel is turned over, so its triangles are clockwise in ``uv`` (which keeps the
+            surface consistently oriented across the fold of the seam).
+        uv: (N, 2) m, the flat pattern coordinates (warp along u, weft along v); a folded-over
+            ply has the x/y where it lies, so ``uv`` is also the garment's flat layout.
         garment_id: (N,) int, index of the garment each particle belongs to.
         part: (N,) int, a `Part` code per particle.
+        ply: (N,) int, 0 for the panel, 1 for a piece sewn on and lying over it (default 0).
     """
 
     rest_positions: np.ndarray
@@ -47,6 +60,7 @@ class ClothMesh:
     uv: np.ndarray
     garment_id: np.ndarray
     part: np.ndarray
+    ply: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.rest_positions)
@@ -56,10 +70,15 @@ class ClothMesh:
             raise ValueError(f"triangles must be (T>=1, 3), got {self.triangles.shape}")
         if self.triangles.min() < 0 or self.triangles.max() >= n:
             raise ValueError("triangles index particles out of range")
-        for name in ("uv", "garment_id", "part"):
+        if self.ply is None:
+            object.__setattr__(self, "ply", np.zeros(n, dtype=np.int64))
+        for name in ("uv", "garment_id", "part", "ply"):
             if len(getattr(self, name)) != n:
                 raise ValueError(f"{name} must have one row per particle ({n})")
-        for arr in (self.rest_positions, self.triangles, self.uv, self.garment_id, self.part):
+        if self.ply.min() < 0:
+            raise ValueError("ply must be >= 0")
+        for arr in (self.rest_positions, self.triangles, self.uv, self.garment_id, self.part,
+                    self.ply):
             arr.flags.writeable = False
 
     @property
@@ -91,6 +110,21 @@ class ClothMesh:
         mask = np.zeros(self.n_particles, dtype=bool)
         mask[uniq[counts == 1].ravel()] = True
         return mask
+
+    @cached_property
+    def neighbour_layout(self) -> np.ndarray:
+        """(N, 3) m, the rest positions with the plies moved far apart along z.
+
+        Self-collision takes particles of a garment that lie close in this layout for mesh
+        neighbours, held by the stretch and bending constraints and so left out of contact
+        (`systems.cloth.self_collision`). A collar lies on its panel in the rest shape but is
+        no neighbour of the cloth under it: apart here, the two plies keep their distance.
+        Flat garments' layout is their rest shape.
+        """
+        out = np.array(self.rest_positions)
+        out[:, 2] += _PLY_APART_M * self.ply
+        out.flags.writeable = False
+        return out
 
     def mean_edge_length(self) -> float:
         e = self.edges()
@@ -145,4 +179,5 @@ def concatenate_meshes(meshes: list[ClothMesh]) -> ClothMesh:
         uv=np.concatenate([m.uv for m in meshes]),
         garment_id=np.concatenate([np.full(m.n_particles, k) for k, m in enumerate(meshes)]),
         part=np.concatenate([m.part for m in meshes]),
+        ply=np.concatenate([m.ply for m in meshes]),
     )

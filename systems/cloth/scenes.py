@@ -65,6 +65,15 @@ def fold_radius(model: ClothModel, params: ClothParams) -> float:
     return max(0.5 * params.self_collision_distance_m, float(model.thickness.max()))
 
 
+def flat_layout(model: ClothModel, r: float, garment: int | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """A garment's (default: every garment's) particles laid out flat: pattern x/y (N, 2)
+    and heights (N,), each ply (`ClothMesh.ply`: a collar on its panel) 2 ``r`` above the
+    one under it, as `fold_layout` stacks a fold, so that folds leave room for it."""
+    sl = slice(None) if garment is None else model.garment_slice(garment)
+    return model.mesh.uv[sl].copy(), 2.0 * r * model.mesh.ply[sl]
+
+
 def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[float],
              folds: int = 0, seed: int = 0, params: ClothParams | None = None) -> Scene:
     """A garment flat on a surface at height ``surface_z_m``, folded ``folds`` times (0–2)
@@ -78,8 +87,8 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     rng = np.random.default_rng(seed)
     params = params or ClothParams(self_collision=folds > 0)
     model = build_model([garment])
-    xy, z = model.mesh.uv.copy(), np.zeros(model.n_particles)
     r = fold_radius(model, params)
+    xy, z = flat_layout(model, r)
     layers = np.zeros(model.n_particles, dtype=np.int64)
     edges_xy = []
     angle = rng.uniform(-0.25, 0.25) + (0.5 * np.pi if rng.uniform() < 0.5 else 0.0)
@@ -144,11 +153,12 @@ def wrinkled_on_board(garment: GarmentSpec, board_z_m: float, center_xy_m: Seque
     R = rotation_2d(yaw_rad)
     centre = np.asarray(center_xy_m, dtype=float)
     base = board_z_m + 0.5 * model.thickness
+    _, plies = flat_layout(model, fold_radius(model, params))
     for _ in range(_WRINKLE_ATTEMPTS):
         ridges = random_ridges(rng, uv, wrinkles, height_range_m=(0.012, 0.03),
                                width_range_m=width)
         lift = ridge_heights(uv, ridges).max(axis=1) if ridges else np.zeros(len(uv))
-        positions = np.column_stack([uv @ R.T + centre, base + lift])
+        positions = np.column_stack([uv @ R.T + centre, base + plies + lift])
         state = ClothState.at_rest(model, positions)
         d = model.distance
         state = replace(state,
@@ -247,8 +257,7 @@ def drop_into_basket(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS
     z_next = centre[2] + 0.03
     for g in range(len(garments)):
         sl = model.garment_slice(g)
-        xy, z = fold_to_fit(model.mesh.uv[sl].copy(), np.zeros(sl.stop - sl.start), fit, r,
-                             rng)
+        xy, z = fold_to_fit(*flat_layout(model, r, g), fit, r, rng)
         xy = xy - 0.5 * (xy.min(0) + xy.max(0))
         yaw = rng.uniform(-0.15, 0.15) + (np.pi if rng.uniform() < 0.5 else 0.0)
         xy = xy @ rotation_2d(yaw).T
@@ -293,7 +302,9 @@ def hang_by_corner(garment: GarmentSpec, X_WG: np.ndarray, colliders: Colliders,
     rel = uv - uv[corner]
     z_top = max(gripper.pad_length_m - 0.5 * garment.spacing_m,
                 0.5 * (gripper.pad_clearance_m + gripper.pad_length_m))
-    p_G = np.column_stack([rel @ across, np.zeros(len(uv)), z_top - rel @ down])
+    # (across, −down) keeps the pattern's handedness: its +z, where a collar lies, is G's −y
+    _, plies = flat_layout(model, fold_radius(model, params))
+    p_G = np.column_stack([rel @ across, -plies, z_top - rel @ down])
     positions = p_G @ X_WG[:3, :3].T + X_WG[:3, 3]
     state = ClothState.at_rest(model, positions)
     pinch = close_gripper(model, state, X_WG, gripper, gripper.max_opening_m, grip_force_N)
@@ -334,6 +345,24 @@ _TABLE_DROP_ATTEMPTS = 6
 TABLE_DROP_LAYER_GAP_M = 0.008
 
 
+_RELAX_STEPS = 10
+
+
+def relax_layout(model: ClothModel, state: ClothState, params: ClothParams,
+                 colliders: Colliders, X_WS: np.ndarray, dt: float,
+                 steps: int = _RELAX_STEPS) -> ClothState:
+    """``state`` relaxed quasi-statically: ``steps`` steps without gravity, each ended at
+    rest. A layout folded over folds and buckled is strained (a fold over a stack of uneven
+    height is not isometric; a buckle keeps lengths only to second order), and released
+    as it is, the strain kicks particles at metres per second, fast enough to pass layers
+    through each other: a collar sewn to its panel then tangles with it."""
+    still = replace(params, gravity_m_s2=(0.0, 0.0, 0.0))
+    for _ in range(steps):
+        state = step(model, state, still, colliders, X_WS, dt).state
+        state = replace(state, velocities=np.zeros_like(state.velocities))
+    return replace(state, step_count=0, time_s=0.0)
+
+
 def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: np.ndarray,
                   surface_z_m: float, center_xy_m: Sequence[float], seed: int = 0,
                   spread_m: float = 0.1, max_folds: int = 2,
@@ -350,7 +379,8 @@ def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: n
     65–90 % along a random direction, then along a crossing one, wavelengths 6–16 cm); a
     random yaw; tilted by up to ±0.15 rad so that it does not land flat; released 2–8 cm
     above whatever lies below it, shifted by up to ``spread_m`` each way. A draw whose
-    layout would start inside a collider is drawn again (up to 6 times). The default solver
+    layout would start inside a collider is drawn again (up to 6 times). With
+    ``settle_s`` > 0 the layout first relaxes in place (`relax_layout`). The default solver
     parameters keep layers ``TABLE_DROP_LAYER_GAP_M`` apart.
 
     Ground truth: ``garment_names``, ``collar_indices`` (every polo's collar particles),
@@ -381,8 +411,7 @@ def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: n
         top = surface_z_m
         for g in order:
             sl = model.garment_slice(g)
-            xy = model.mesh.uv[sl].copy()
-            z = np.zeros(len(xy))
+            xy, z = flat_layout(model, r, g)
             folds = int(rng.integers(0, max_folds + 1))
             for _fold in range(folds):
                 a = rng.uniform(-np.pi, np.pi)
@@ -416,6 +445,8 @@ def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: n
         raise ValueError(f"drop_on_table: no layout of {', '.join(model.garment_names)} "
                          f"(seed {seed}) clear of the colliders in {_TABLE_DROP_ATTEMPTS} draws")
     state = ClothState.at_rest(model, positions)
+    if settle_s > 0:
+        state = relax_layout(model, state, params, colliders, X_WS, dt)
     for _ in range(round(settle_s / dt)):
         state = step(model, state, params, colliders, X_WS, dt).state
     state = replace(state, step_count=0, time_s=0.0)

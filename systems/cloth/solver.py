@@ -150,8 +150,10 @@ def step(
 
     pairs = None
     if params.self_collision:
+        # mesh neighbours are near in the neighbour layout, where plies (a collar on its
+        # panel) are apart: they collide, though neighbours in the rest shape
         pairs = update_pairs(state.self_pairs, x, v, model.mesh.triangles,
-                             model.mesh.rest_positions, model.mesh.garment_id,
+                             model.mesh.neighbour_layout, model.mesh.garment_id,
                              params.self_collision_distance_m, dt, model.spacing_m)
         sp, st, side = active_pairs(x, v, model.mesh.triangles, pairs.pp, pairs.pt,
                                     params.self_collision_distance_m, dt)

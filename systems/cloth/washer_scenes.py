@@ -26,7 +26,14 @@ from systems.cloth.colliders import Colliders, signed_distance
 from systems.cloth.folding import fold_layout
 from systems.cloth.garments import GarmentSpec
 from systems.cloth.model import ClothModel, build_model
-from systems.cloth.scenes import Scene, collar_indices, fold_radius, fold_to_fit, rotation_2d
+from systems.cloth.scenes import (
+    Scene,
+    collar_indices,
+    flat_layout,
+    fold_radius,
+    fold_to_fit,
+    rotation_2d,
+)
 from systems.cloth.solver import step
 from systems.cloth.state import ClothParams, ClothState
 from systems.cloth.validation import check_nonnegative, check_pose, check_positive
@@ -108,8 +115,7 @@ def _folded(model: ClothModel, fit: Sequence[float], r: float, rng: np.random.Ge
             ) -> tuple[np.ndarray, np.ndarray]:
     """The garment's pattern folded in two across its longer side until it fits ``fit``
     (x, y extents, m; `systems.cloth.scenes.fold_to_fit`), centred at 0."""
-    xy, z = fold_to_fit(model.mesh.uv.copy(), np.zeros(model.n_particles),
-                         np.asarray(fit, dtype=float), r, rng)
+    xy, z = fold_to_fit(*flat_layout(model, r), np.asarray(fit, dtype=float), r, rng)
     return xy - 0.5 * (xy.min(0) + xy.max(0)), z
 
 
@@ -119,7 +125,7 @@ def _fold_to_strip(model: ClothModel, width_m: float, length_m: float, r: float,
     until it is at most ``width_m`` wide, then in two along it until it is at most
     ``length_m`` long (each fold line a little off the middle). Pattern x across the strip,
     y along it, centred at 0."""
-    xy, z = model.mesh.uv.copy(), np.zeros(model.n_particles)
+    xy, z = flat_layout(model, r)
     if np.ptp(xy[:, 0]) > np.ptp(xy[:, 1]):
         xy = xy[:, ::-1].copy()
     for axis, limit in ((0, width_m), (1, length_m)):

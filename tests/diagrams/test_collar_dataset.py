@@ -94,16 +94,43 @@ def test_boxes_lie_on_the_collar(dataset, scenes):
         u = np.rint(k.fx * p_C[:, 0] / p_C[:, 2] + k.cx).astype(int)
         v = np.rint(k.fy * p_C[:, 1] / p_C[:, 2] + k.cy).astype(int)
         on = (u >= 0) & (u < 640) & (v >= 0) & (v < 480)
+        # seen: on the polo's pixels, at the rendered depth (the collar lies a layer gap,
+        # ~8 mm, over the body: a particle under another layer is not seen)
         seen = np.zeros(len(u), bool)
-        seen[on] = np.abs(image.depth_ideal[v[on], u[on]] - p_C[on, 2]) < 0.01
+        seen[on] = (np.abs(image.depth_ideal[v[on], u[on]] - p_C[on, 2]) < 0.005) & (
+            image.label[v[on], u[on]] == CLOTH_LABEL_BASE)
         collar = image.scene.model.mesh.part == Part.COLLAR
         in_box = (v >= r0) & (v < r1) & (u >= c0) & (u < c1)
+        near_box = (v >= r0 - 2) & (v < r1 + 2) & (u >= c0 - 2) & (u < c1 + 2)  # rounding
         assert (seen & collar).sum() >= 5
-        assert (in_box[seen & collar]).mean() > 0.95
+        assert (near_box[seen & collar]).mean() > 0.95
         body = seen & ~collar
         assert in_box[body].mean() < 0.2
         label = cv2.imread(str(dataset / "blue_polo" / r["label"]), cv2.IMREAD_ANYDEPTH)
         assert (label[r0:r1, c0:c1] == CLOTH_LABEL_BASE).mean() > 0.4
+
+
+def test_a_drop_not_clear_of_the_station_is_drawn_again(scenes, tmp_path, monkeypatch):
+    real, calls = scenes.render, []
+
+    def render(plan, attempt=0):
+        calls.append(attempt)
+        if attempt == 0:
+            raise ValueError("drop_on_table: no layout clear of the colliders")
+        return real(plan, attempt)
+
+    monkeypatch.setattr(scenes, "render", render)
+    r = mut.generate_subset(scenes, tmp_path / "retry", "blue_polo", 1, SEED)["images"][0]
+    assert calls[:2] == [0, 1] and r["attempts"] >= 2
+    plan = mut.plan_image("blue_polo", 0, SEED, scenes.table_top_W)
+    assert r["drop_seed"] == plan.drop_seeds[r["attempts"] - 1]
+
+    def never(plan, attempt=0):
+        raise ValueError("drop_on_table: no layout clear of the colliders")
+
+    monkeypatch.setattr(scenes, "render", never)
+    with pytest.raises(ValueError, match="no drop in"):
+        mut.generate_subset(scenes, tmp_path / "never", "blue_polo", 1, SEED)
 
 
 def test_same_seed_same_images_other_seed_other_boxes(dataset, tmp_path, scenes):

@@ -46,7 +46,9 @@ def test_every_garment_builds_a_sound_mesh(name):
     assert quality.min() > 0.3, "no sliver triangles"
     a, b = p[:, 1, :2] - p[:, 0, :2], p[:, 2, :2] - p[:, 0, :2]
     signed = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    assert np.all(signed > 0), "all triangles counter-clockwise"
+    folded_over = mesh.ply[mesh.triangles].max(axis=1) > 0
+    assert np.all(signed[~folded_over] > 0), "the panel's triangles counter-clockwise"
+    assert np.all(signed[folded_over] < 0), "a ply folded over the panel is turned over"
     assert 100 < mesh.n_particles < 2000
 
 

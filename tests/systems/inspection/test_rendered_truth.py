@@ -117,7 +117,8 @@ def test_without_its_floor_area_the_floor_check_mistakes_the_hanging_garment(sce
 def test_on_the_floor_the_floor_inspector_finds_it_with_a_grasp_on_it(scenes, washer):
     scene = scenes["floor"]
     p = scene.particles_W
-    assert np.median(p[:, 2]) < 0.03 and p[:, 2].max() < 0.2  # truth: lying on the floor
+    # truth: lying on the floor (a folded polo with its collar ply settles up to ~4 cm thick)
+    assert np.median(p[:, 2]) < 0.05 and p[:, 2].max() < 0.2
     assert np.median(washer.to_O(p)[:, 0]) > 0.05  # in front of the washer
     report = scene.floor_report
     assert report.status == STATUS_OK and report.item_fallen, report.reason
