@@ -3,7 +3,8 @@
 Where the soleplate's pressure p = F / (L · W) exceeds ``pressure_threshold_Pa`` and the
 soleplate is down on the board, every particle under its footprint is pushed onto the
 board plane (t/2 above it) and *heat-set*: the rest angle of every bending constraint whose
-four particles are pressed is reset to flat (θ₀ = 0), and the rest length of every distance
+four particles are pressed is reset to the garment's own flat-laid angle (θ₀ = 0 within a
+panel, ±π at a seam where a ply is folded over, like a polo's collar), and the rest length of every distance
 constraint whose two ends are pressed to its pressed length. So a wrinkle that was ironed
 over stays flat (nothing drives it back up), and a wrinkle that was not keeps its rest
 shape. Heat-setting the lengths keeps the pressed cloth free of compression, which would
@@ -92,7 +93,8 @@ def iron_press(model: ClothModel, state: ClothState, X_WI: np.ndarray, X_WB: np.
     x[pressed] += (target - height[pressed])[:, None] * n_B
     v[pressed] -= (v[pressed] @ n_B)[:, None] * n_B
     rest_angle = state.rest_angle.copy()
-    rest_angle[pressed[model.bending.quads].all(axis=1)] = 0.0
+    flat = pressed[model.bending.quads].all(axis=1)
+    rest_angle[flat] = model.bending.rest_angle[flat]
     rest_length = state.rest_length.copy()
     both = pressed[model.distance.i] & pressed[model.distance.j]
     rest_length[both] = np.linalg.norm(x[model.distance.i[both]] - x[model.distance.j[both]],
