@@ -1,4 +1,4 @@
-"""What every ``laundry run TASK`` shares: simulating with a progress bar, and run outputs.
+"""What every ``laundry run TASK`` shares: the simulator, its timing, and run outputs.
 
 Each run writes into its output folder ``metrics.json`` (always with ``task``, ``seed``,
 ``sim_time_s``, ``wall_time_s``, ``real_time_factor``), ``replay.html`` and one PNG per
@@ -10,13 +10,11 @@ from __future__ import annotations
 import json
 import math
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram
-from tqdm import tqdm
 
 from stations.scenario import Scenario
 
@@ -60,26 +58,6 @@ def make_simulator(diagram: Diagram, scenario: Scenario) -> Simulator:
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     return simulator
-
-
-def simulate(
-    simulator: Simulator, duration_s: float, *, progress: bool = True, label: str = "sim"
-) -> RunTiming:
-    """Advances ``simulator`` by ``duration_s`` showing a progress bar on stderr."""
-    if not math.isfinite(duration_s):
-        raise ValueError("simulation_duration must be finite for a run")
-    context = simulator.get_context()
-    t0 = context.get_time()
-    simulator.Initialize()
-    chunks = max(1, min(200, math.ceil(duration_s / 0.05)))
-    start = time.perf_counter()
-    show = progress and sys.stderr.isatty()
-    bar = tqdm(total=chunks, desc=label, unit="step", disable=not show, leave=False)
-    for k in range(1, chunks + 1):
-        simulator.AdvanceTo(t0 + duration_s * k / chunks)
-        bar.update(1)
-    bar.close()
-    return RunTiming(context.get_time() - t0, time.perf_counter() - start)
 
 
 def wait_for_meshcat_viewer(meshcat, live: bool) -> None:
