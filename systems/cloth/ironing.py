@@ -1,14 +1,14 @@
 """Ironing: a hot soleplate pressed hard enough flattens the cloth under it for good.
 
 Where the soleplate's pressure p = F / (L · W) exceeds ``pressure_threshold_Pa`` and the
-soleplate is down on the board, every particle under its footprint is pushed onto the
-board plane (t/2 above it) and *heat-set*: the rest angle of every bending constraint whose
-four particles are pressed is reset to the garment's own flat-laid angle (θ₀ = 0 within a
-panel, ±π at a seam where a ply is folded over, like a polo's collar), and the rest length of every distance
-constraint whose two ends are pressed to its pressed length. So a wrinkle that was ironed
-over stays flat (nothing drives it back up), and a wrinkle that was not keeps its rest
-shape. Heat-setting the lengths keeps the pressed cloth free of compression, which would
-otherwise buckle back into a smaller wrinkle beside the iron.
+soleplate is down on the board, every particle under its footprint is pushed onto the board
+plane (t/2 above it) and *heat-set*: the rest angle of every bending constraint whose four
+particles are pressed is reset to the garment's own flat-laid angle (θ₀ = 0 within a panel,
+±π at a seam where a ply is folded over, like a polo's collar), and the rest length of
+every distance constraint whose two ends are pressed to its pressed length. So a wrinkle
+that was ironed over stays flat (nothing drives it back up), and a wrinkle that was not
+keeps its rest shape. Heat-setting the lengths keeps the pressed cloth free of compression,
+which would otherwise buckle back into a smaller wrinkle beside the iron.
 
 Soleplate frame I: origin at the centre of the soleplate's bottom face, +z away from the
 board (the iron's up), x along the soleplate's length. Board frame B: z = 0 is the board's
