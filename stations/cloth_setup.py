@@ -34,7 +34,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import PrismaticJoint
 from pydrake.systems.framework import DiagramBuilder
 
-from stations.scenario import GarmentConfig, Scenario
+from stations.scenario import ClothPinchConfig, GarmentConfig, Scenario
 from systems.cloth.cloth_meshcat import ClothMeshcatVisualizer
 from systems.cloth.cloth_system import ClothGripper, ClothIron, ClothSystem
 from systems.cloth.colliders import Colliders
@@ -105,9 +105,12 @@ def _pad_box(plant: MultibodyPlant, scene_graph: SceneGraph, body) -> Box:
     raise ValueError(f"gripper finger '{body.scoped_name()}' has no '*pad*' collision box")
 
 
-def cloth_grippers(plant: MultibodyPlant, scene_graph: SceneGraph, names: list[str]
+def cloth_grippers(plant: MultibodyPlant, scene_graph: SceneGraph, names: list[str],
+                   pinch_configs: dict[str, ClothPinchConfig] | None = None
                    ) -> tuple[ClothGripper, ...]:
-    """The cloth's view of each gripper: pinch frame, finger frames, pad size, opening."""
+    """The cloth's view of each gripper: pinch frame, finger frames, pad size, opening, and
+    the pad clearance of ``pinch_configs[name]`` (default `ClothPinchConfig`)."""
+    pinch_configs = pinch_configs or {}
     grippers = []
     for name in names:
         instance = plant.GetModelInstanceByName(name)
@@ -123,8 +126,9 @@ def cloth_grippers(plant: MultibodyPlant, scene_graph: SceneGraph, names: list[s
             body_frame=plant.GetBodyFrameIdOrThrow(pinch.body().index()),
             X_BG=pinch.GetFixedPoseInBodyFrame().GetAsMatrix4(),
             finger_frames=tuple(plant.GetBodyFrameIdOrThrow(b.index()) for b in fingers),
-            geometry=GripperGeometry(pad_width_m=pad.depth(), pad_length_m=pad.height(),
-                                     max_opening_m=stroke),
+            geometry=GripperGeometry(
+                pad_width_m=pad.depth(), pad_length_m=pad.height(), max_opening_m=stroke,
+                pad_clearance_m=pinch_configs.get(name, ClothPinchConfig()).pad_clearance_m),
         ))
     return tuple(grippers)
 
@@ -256,7 +260,7 @@ def add_cloth(builder: DiagramBuilder, scenario: Scenario, plant: MultibodyPlant
         return None
     scene_colliders = colliders_from_scene_graph(scene_graph.model_inspector())
     X_WS = default_collider_poses(plant, scene_graph, scene_colliders.geometry_ids)
-    grippers = cloth_grippers(plant, scene_graph, gripper_names)
+    grippers = cloth_grippers(plant, scene_graph, gripper_names, scenario.cloth_pinch)
     scene = generate_scene(scenario, plant, scene_colliders.colliders, X_WS, grippers)
     cloth = builder.AddNamedSystem("cloth", ClothSystem(
         scene.model, scene.state, scene.params, scene_graph, grippers=grippers,

@@ -28,6 +28,7 @@ from stations.depth_noise import DepthNoiseParams
 from stations.drivers import GripperDriver, JointPositionDriver
 from stations.packages import resolve_package_url
 from systems.cloth.garments import GARMENTS
+from systems.cloth.grasp import GripperGeometry
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "models" / "scenarios"
 
@@ -80,6 +81,19 @@ class GarmentConfig:
 
 
 @dc.dataclass
+class ClothPinchConfig:
+    """How one gripper's pads pinch cloth (``systems.cloth.grasp.GripperGeometry``).
+
+    ``pad_clearance_m`` is the lowest height above the fingertips at which cloth is pinched:
+    5 mm by default (pads that end short of a rounded fingertip); 0 for pads flush with flat
+    fingertips, which pinch a top layer that the closing fingers gather from a folded garment
+    lying on a table (the unfolding gripper).
+    """
+
+    pad_clearance_m: float = GripperGeometry.pad_clearance_m
+
+
+@dc.dataclass
 class Scenario:
     """Everything needed to build one station (simulated or hardware)."""
 
@@ -106,6 +120,7 @@ class Scenario:
     force_torque_sensors: dict[str, ForceTorqueSensorConfig] = dc.field(default_factory=dict)
     depth_noise: dict[str, DepthNoiseConfig] = dc.field(default_factory=dict)
     garments: list[GarmentConfig] = dc.field(default_factory=list)
+    cloth_pinch: dict[str, ClothPinchConfig] = dc.field(default_factory=dict)  # per gripper
     cloth_time_step: float = 0.01  # s, period of the cloth model's update
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 
@@ -206,6 +221,13 @@ def validate_scenario(scenario: Scenario, where: str) -> None:
                                 f"'{garment.placement}' (known: {', '.join(PLACEMENTS)})")
         if garment.count < 1:
             raise ScenarioError(f"{where}: garments[{i}].count must be >= 1, got {garment.count}")
+    for name, pinch in scenario.cloth_pinch.items():
+        if not isinstance(scenario.model_drivers.get(name), GripperDriver):
+            raise ScenarioError(f"{where}: cloth_pinch.{name}: not a gripper of the scenario "
+                                f"(no GripperDriver named '{name}' in model_drivers)")
+        if not pinch.pad_clearance_m >= 0:
+            raise ScenarioError(f"{where}: cloth_pinch.{name}.pad_clearance_m must be >= 0, "
+                                f"got {pinch.pad_clearance_m}")
     if len({g.placement for g in scenario.garments}) > 1:
         raise ScenarioError(f"{where}: garments: all garments of a scenario share one placement")
     if not scenario.simulation_duration > 0:

@@ -46,6 +46,11 @@ default: &default
   model_drivers:
     arm: !JointPositionDriver {}
     gripper: !GripperDriver {}
+  # The fingertips close at the top of the picked layer and the closing fingers gather its
+  # edge into the gap: pads flush with the fingertips pinch what rises there, and the
+  # layer beneath, which stays below the fingertips, is left on the table.
+  cloth_pinch:
+    gripper: {pad_clearance_m: 0.0}
   cameras:
     overhead_camera:  # ASUS Xtion PRO Live: 640 x 480, 58 x 45 deg
       name: overhead_camera

@@ -222,6 +222,10 @@ class ClothSystem(LeafSystem):
         return self._shells
 
     @property
+    def grippers(self) -> tuple[ClothGripper, ...]:
+        return self._grippers
+
+    @property
     def scene_truth(self) -> dict:
         """The generated scene's ground truth (`systems.cloth.scenes.Scene.ground_truth`:
         e.g. ``layers`` and ``fold_edges_W`` of a folded garment), for scoring only."""

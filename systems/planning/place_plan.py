@@ -1,17 +1,22 @@
 """A pick and place on a table as one joint-space trajectory (the unfolding action of Estévez
 et al. §3.3: "a conventional pick and place operation").
 
-The pick is `systems.planning.pick_plan`'s top-down pick (over the pick point, straight
-down until the fingertips reach the layer under the picked one, or the table; close, lift);
-then the tool carries the pinched layer at the lift height to above the place point, lowers
-it to ``place_height_m`` above the table, opens, rises clear of the placed layer, and draws
-back toward the arm. The closing axis lies along the unfolding direction (pick → place), so
-the fingers close across the top layer's free edge. The pick is straight down; while
-carrying and placing, the tool may tilt up to ``max_place_tilt_deg`` from vertical, which
-takes the place point out to about 0.85 m from the arm's base axis instead of 0.70 m (the
-place points of a mirrored fold lie beyond the garment's current outline). Every tool point
-is a Drake IK solution seeded by the one before
-(`systems.planning.tool_path.follow_tool_targets`).
+The pick is `systems.planning.pick_plan`'s top-down pick: over the pick point, straight
+down until the fingertips reach the top of the picked layer, close. The closing axis lies
+along the unfolding direction (pick → place), so the fingers close across the top layer's
+free edge and gather it into the gap. The pinched edge is then turned over the fold as a
+page is turned, along the half-ellipse in the vertical plane through pick and place
+(:func:`fold_over_points`): its horizontal half-axis is half the pick–place distance, its
+height the lift height but never more than that half-axis. The place mirrors the pick over
+the fold line, so no point of the arc is farther from the fold line than the pick was and
+the turned layer never pulls on the fold (a straight lift and carry at 12 cm stretches a
+20 cm flap by 3 cm and drags the layer beneath along). At the place, ``place_height_m``
+above the table, the gripper opens, rises clear of the placed layer, and draws back toward
+the arm. The pick is straight down; along the arc and at the place the tool may tilt up to
+``max_place_tilt_deg`` from vertical, which takes the place point out to about 0.85 m from
+the arm's base axis instead of 0.70 m (the place points of a mirrored fold lie beyond the
+garment's current outline). Every tool point is a Drake IK solution seeded by the one
+before (`systems.planning.tool_path.follow_tool_targets`).
 """
 
 from __future__ import annotations
@@ -31,15 +36,17 @@ from systems.planning.tool_path import (
     line_points,
 )
 
-PHASES = ("move_over", "descend", "close", "lift", "carry", "lower", "release", "retreat")
+PHASES = ("move_over", "descend", "close", "lift", "lower", "release", "retreat")
 
 
 @dataclass(frozen=True)
 class PlaceParams:
     """The pick (``pick``; its lift is the carrying height) and the placing motion."""
 
+    # The fingertips close at the pick point, the top of the picked layer (grasp depth 0),
+    # never below the table plus 1 mm; the lift height is the fold-over arc's greatest.
     pick: PickParams = field(default_factory=lambda: PickParams(
-        grasp_depth_m=0.01, lift_height_m=0.12, hold_s=0.0, open_width_m=0.08))
+        grasp_depth_m=0.0, lift_height_m=0.12, hold_s=0.0, open_width_m=0.08))
     place_height_m: float = 0.02  # fingertips above the table when the gripper opens
     release_s: float = 0.6
     clear_m: float = 0.04  # straight up after opening, before drawing back
@@ -64,17 +71,40 @@ def grasp_frame(pick_W: np.ndarray, place_W: np.ndarray) -> np.ndarray:
     return np.column_stack([np.cross(y, z), y, z])
 
 
+def fold_over_points(p_start: np.ndarray, p_end: np.ndarray, height_m: float, step_m: float
+                     ) -> list[np.ndarray]:
+    """Points every ≤ ``step_m`` (at the arc's widest) from ``p_start`` (excluded) to
+    ``p_end`` (included) along the half-ellipse turning a page over its hinge:
+    p(φ) = c + r cos φ u + (z(φ) + h sin φ) e_z for φ from 0 to π, with c the horizontal
+    midpoint, r half the horizontal distance, u the unit vector from c toward ``p_start``,
+    z(φ) the heights of the ends blended linearly in φ, and h = min(``height_m``, r).
+    With h ≤ r, |p(φ) − c|² = r² cos² φ + h² sin² φ ≤ r²: no point is farther from the
+    hinge through c than the ends."""
+    p_start, p_end = np.asarray(p_start, float), np.asarray(p_end, float)
+    d = p_start[:2] - p_end[:2]
+    r = 0.5 * float(np.linalg.norm(d))
+    if not r > 0:
+        return line_points(p_start, p_end, step_m)
+    h = min(float(height_m), r)
+    n = max(2, int(np.ceil(np.pi * max(r, h) / step_m)))
+    c, u = 0.5 * (p_start[:2] + p_end[:2]), d / (2.0 * r)
+    out = []
+    for phi in np.pi * np.arange(1, n + 1) / n:
+        xy = c + r * np.cos(phi) * u
+        z = p_start[2] + (p_end[2] - p_start[2]) * phi / np.pi + h * np.sin(phi)
+        out.append(np.array([xy[0], xy[1], z]))
+    return out
+
+
 def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float,
-                       params: PlaceParams, grasp_z_m: float | None = None
-                       ) -> list[ToolTarget] | str:
+                       params: PlaceParams) -> list[ToolTarget] | str:
     """The tool path of the pick at ``pick_W`` and the place at ``place_W`` on a table whose
     top is at ``table_z_m``; or the reason there is none.
 
-    ``grasp_z_m`` (world z), when given, is where the fingertips close: the top of the layer
-    under the picked one, so that the closing fingers sweep the top layer together into the
-    gap and pass over the layer beneath (closing at the table would gather both and drag
-    the whole garment); never below the table plus 1 mm. Without it the fingertips go
-    ``pick.grasp_depth_m`` below ``pick_W``."""
+    The fingertips close ``pick.grasp_depth_m`` below ``pick_W`` (the top of the picked
+    layer), never below the table plus 1 mm: the closing fingers gather the top layer's
+    edge into the gap and pass over the layer beneath (closing lower catches both and drags
+    the whole garment)."""
     pick_W = np.asarray(pick_W, float).reshape(3)
     place_W = np.asarray(place_W, float).reshape(3)
     if not (np.all(np.isfinite(pick_W)) and np.all(np.isfinite(place_W))):
@@ -82,16 +112,13 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
     R = grasp_frame(pick_W, place_W)
     tcp_off = params.pick.tcp_above_fingertips_m
     pick = replace(params.pick, min_tcp_z_m=table_z_m + 0.001 + tcp_off)
-    if grasp_z_m is not None and np.isfinite(grasp_z_m):
-        pick = replace(pick, grasp_depth_m=0.0,
-                       approach_height_m=pick.approach_height_m + pick_W[2] - grasp_z_m)
-        pick_W = np.array([pick_W[0], pick_W[1], grasp_z_m])
     targets = pick_targets(pick_W, R, pick)
     if isinstance(targets, str):
         return targets
+    closed_at = [t.phase for t in targets].index("close")
+    targets = targets[:closed_at + 1]  # the pick up to the close; the arc is its lift
     approach, closing = R[:, 2], R[:, 1]
-    p_lift = next(t.p_WT for t in reversed(targets) if t.p_WT is not None)
-    p_over = np.array([place_W[0], place_W[1], p_lift[2]])
+    p_grasp = next(t.p_WT for t in reversed(targets) if t.p_WT is not None)
     p_put = np.array([place_W[0], place_W[1], table_z_m + params.place_height_m + tcp_off])
     # Straight up until the open fingers clear the placed layer (drawing back at once would
     # sweep it back with the far finger), then up and back toward the arm at 45° (a far
@@ -104,12 +131,17 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
 
     tilt = float(np.radians(params.max_place_tilt_deg))
 
-    def moving(phase: str, a: np.ndarray, b: np.ndarray, width: float) -> list[ToolTarget]:
+    def along(phase: str, points: list[np.ndarray], width: float) -> list[ToolTarget]:
         return [ToolTarget(phase, p, approach, closing, width, tilt_tolerance_rad=tilt)
-                for p in line_points(a, b, step)]
+                for p in points]
 
-    return (targets + moving("carry", p_lift, p_over, closed)
-            + moving("lower", p_over, p_put, closed)
+    def moving(phase: str, a: np.ndarray, b: np.ndarray, width: float) -> list[ToolTarget]:
+        return along(phase, line_points(a, b, step), width)
+
+    arc = fold_over_points(p_grasp, p_put, pick.lift_height_m, step)
+    top = int(np.argmax([p[2] for p in arc]))
+    return (targets + along("lift", arc[:top + 1], closed)
+            + along("lower", arc[top + 1:], closed)
             + [ToolTarget("release", None, width_m=open_, dwell_s=params.release_s,
                           tilt_tolerance_rad=tilt)]
             + moving("retreat", p_put, p_clear, open_)
@@ -118,13 +150,11 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
 
 def plan_pick_place(plant: MultibodyPlant, context: Context, arm: ModelInstanceIndex,
                     tcp: Frame, pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float,
-                    params: PlaceParams | None = None, grasp_z_m: float | None = None
-                    ) -> ArmPlanResult:
-    """The pick and place from ``arm``'s positions in ``context``: a plan, or no plan with
-    the reason (which tool point had no IK solution). ``grasp_z_m``: see
-    :func:`pick_place_targets`."""
+                    params: PlaceParams | None = None) -> ArmPlanResult:
+    """The pick and place from ``arm``'s positions in ``context`` (:func:`pick_place_targets`):
+    a plan, or no plan with the reason (which tool point had no IK solution)."""
     params = params if params is not None else PlaceParams()
-    targets = pick_place_targets(pick_W, place_W, table_z_m, params, grasp_z_m)
+    targets = pick_place_targets(pick_W, place_W, table_z_m, params)
     if isinstance(targets, str):
         return ArmPlanResult(None, targets)
     return follow_tool_targets(plant, context, arm, tcp, targets, params.pick.speeds,

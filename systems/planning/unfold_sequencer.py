@@ -6,9 +6,9 @@ Modes (abstract state, advanced by a periodic unrestricted update):
 * ``wait`` — hold the arm until the next perception time (the cloth has settled and the
   camera has rendered it);
 * ``perceive`` is instantaneous: the unfold planner's plan is read once (timed). ``ok`` →
-  the pick and place is planned (`systems.planning.place_plan`; the fingertips close at the
-  plan's ``grasp_W``, on the layer under the picked one; a place out of reach is moved back
-  toward the pick, ``PLACE_FRACTIONS``) and executed; ``already
+  the pick and place is planned (`systems.planning.place_plan`: the fingertips close on the
+  picked layer and turn it over the fold; a place out of reach is moved back toward the
+  pick, ``PLACE_FRACTIONS``) and executed; ``already
   unfolded`` or ``no garment`` → ``done``; a failed stage or an unreachable pick or place →
   ``done`` with the reason;
 * ``execute`` — follow the motion plan; then ``wait`` ``settle_s`` and perceive again, until
@@ -210,8 +210,7 @@ class UnfoldSequencer(LeafSystem):
         for place_W in shortened_places(plan.pick_W, plan.place_W, PLACE_FRACTIONS):
             self._plant.SetPositions(self._plant_context, self._arm, q)
             motion = plan_pick_place(self._plant, self._plant_context, self._arm, self._tcp,
-                                     plan.pick_W, place_W, self._table_z, self._params,
-                                     grasp_z_m=float(plan.grasp_W[2]))
+                                     plan.pick_W, place_W, self._table_z, self._params)
             if motion.success:
                 break
         motion_s = time.perf_counter() - start

@@ -88,9 +88,7 @@ _NO_IMAGE = np.zeros((0, 0, 3), np.uint8)
 class UnfoldPlan:
     """The result of :func:`plan_unfold` (see the module docstring for statuses and units).
 
-    Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,); ``grasp_W``
-    (3,), the pick point at the height of the layer under the highest region (the lowest
-    region's median: where the fingertips close to gather the top layer alone);
+    Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,);
     ``pick_px``, ``place_px`` (2,); ``fold_edge_px`` (2, 2) and ``fold_edge_W`` (2, 3), the
     fold edge's two endpoints; the stage booleans ``segmentation`` (a garment polygon),
     ``clustering`` (a highest region) and ``pick_place`` (a pick and place point); the
@@ -105,7 +103,6 @@ class UnfoldPlan:
     status: str
     reason: str = ""
     pick_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
-    grasp_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     place_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     pick_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
     place_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
@@ -335,7 +332,6 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     place = place_point(pick, edge)
     return UnfoldPlan(
         OK, "", pick_W=frame.to_world(pick, medians[top])[0], place_W=frame.to_world(place)[0],
-        grasp_W=frame.to_world(pick, medians[top] - rise)[0],
         pick_px=pick, place_px=place, fold_edge_px=edge, fold_edge_W=frame.to_world(edge),
         segmentation=True, clustering=True, pick_place=True,
         paths_image=paths_picture(D, labels, polygon, paths, chosen, pick, place),

@@ -110,3 +110,29 @@ def test_unknown_depth_sensor_is_named(tmp_scenario):
 def test_bad_garments_are_named(garments, key):
     with pytest.raises(ScenarioError, match=key):
         load_scenario(scenario_text=f"{{garments: {garments}}}")
+
+
+@pytest.mark.parametrize(("pinch", "key"), [
+    ("{arm: {pad_clearance_m: 0.0}}", r"cloth_pinch\.arm: not a gripper"),
+    ("{gripper: {pad_clearance_m: -0.001}}", r"cloth_pinch\.gripper\.pad_clearance_m.*-0\.001"),
+])
+def test_bad_cloth_pinch_is_named(pinch, key):
+    with pytest.raises(ScenarioError, match=key):
+        load_scenario(filename=scenario_file("unfolding"), scenario_name="default",
+                      scenario_text=f"{{cloth_pinch: {pinch}}}")
+
+
+def test_the_unfolding_gripper_pinches_from_its_fingertips():
+    """The pad clearance reaches the cloth model's view of the gripper."""
+    from stations.station import make_station
+
+    scenario = load_scenario(filename=scenario_file("unfolding"), scenario_name="default",
+                             scenario_text="{garments: [{kind: towel, placement: table}]}")
+    cloth = make_station(scenario, None).GetSubsystemByName("cloth")
+    (gripper,) = cloth.grippers
+    assert gripper.geometry.pad_clearance_m == 0.0
+    other = load_scenario(filename=scenario_file("unfolding"), scenario_name="default",
+                          scenario_text="{garments: [{kind: towel, placement: table}], "
+                                        "cloth_pinch: {gripper: {pad_clearance_m: 0.003}}}")
+    (chosen,) = make_station(other, None).GetSubsystemByName("cloth").grippers
+    assert chosen.geometry.pad_clearance_m == pytest.approx(0.003)

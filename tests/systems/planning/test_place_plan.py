@@ -6,7 +6,13 @@ import pytest
 from diagrams.unfolding import table_top_z
 from stations.planning_model import make_planning_model
 from stations.scenario import load_scenario, scenario_file
-from systems.planning.place_plan import PlaceParams, grasp_frame, plan_pick_place
+from systems.planning.place_plan import (
+    PlaceParams,
+    fold_over_points,
+    grasp_frame,
+    pick_place_targets,
+    plan_pick_place,
+)
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +49,7 @@ def test_pick_and_place_goes_down_at_the_pick_and_releases_above_the_place(setup
     close = plan.phase_of_knot.index("close")
     at_pick = poses[close].translation()
     assert np.allclose(at_pick[:2], pick[:2], atol=2e-3)
-    assert at_pick[2] == pytest.approx(table_z + 0.001 + tip, abs=2e-3), "tips at the table"
+    assert at_pick[2] == pytest.approx(pick[2] + tip, abs=2e-3), "tips at the picked layer"
     # The closing axis (TCP +x) lies along pick → place, the approach (+z) points down.
     R = poses[close].rotation().matrix()
     along = (place - pick)[:2] / np.linalg.norm((place - pick)[:2])
@@ -91,24 +97,57 @@ def test_a_place_beyond_the_vertical_reach_is_made_with_a_tilted_tool(setup):
     assert np.allclose(poses[phases.index("release")].translation()[:2], place[:2], atol=2e-3)
 
 
-def test_the_fingertips_close_at_the_given_grasp_height():
-    """With ``grasp_z_m`` (the layer under the picked one) the fingertips close there, not
-    at the table, and never below the table plus 1 mm."""
-    from systems.planning.place_plan import pick_place_targets
-
+def test_the_fingertips_close_at_the_top_of_the_picked_layer_never_in_the_table():
     params = PlaceParams()
     tip = params.pick.tcp_above_fingertips_m
     table_z = 0.75
-    pick, place = np.array([0.55, 0.08, table_z + 0.008]), np.array([0.40, -0.12, table_z])
+    place = np.array([0.40, -0.12, table_z])
 
-    def close_z(grasp_z):
-        targets = pick_place_targets(pick, place, table_z, params, grasp_z)
+    def close_z(pick_z):
+        targets = pick_place_targets(np.array([0.55, 0.08, pick_z]), place, table_z, params)
         i = [t.phase for t in targets].index("close")
-        return targets[i - 1].p_WT[2], targets[0].p_WT[2]
+        return targets[i - 1].p_WT[2]
 
-    at, pre = close_z(table_z + 0.004)
-    assert at == pytest.approx(table_z + 0.004 + tip)
-    assert pre == pytest.approx(close_z(None)[1]), "the approach starts where it did"
-    assert close_z(None)[0] == pytest.approx(table_z + 0.001 + tip)
-    assert close_z(table_z - 0.01)[0] == pytest.approx(table_z + 0.001 + tip)
+    assert close_z(table_z + 0.008) == pytest.approx(table_z + 0.008 + tip)
+    assert close_z(table_z - 0.01) == pytest.approx(table_z + 0.001 + tip)
 
+
+def test_the_fold_over_arc_never_pulls_on_the_fold():
+    """Every point of the arc is within the pick's distance of the hinge (the midpoint line
+    between pick and place), it rises at most the lift height, and it ends at the place."""
+    start, end = np.array([0.55, 0.08, 0.77]), np.array([0.40, -0.12, 0.79])
+    r = 0.5 * np.linalg.norm((start - end)[:2])
+    hinge = 0.5 * (start + end)
+    for height in (0.12, 0.05):
+        arc = np.array(fold_over_points(start, end, height, 0.01))
+        assert np.allclose(arc[-1], end)
+        steps = np.linalg.norm(np.diff(np.vstack([start, arc]), axis=0), axis=1)
+        assert steps.max() <= 0.0101
+        base = start[2] + (end[2] - start[2]) * np.linspace(0, 1, len(arc) + 1)[1:]
+        rise = arc[:, 2] - base
+        assert rise.max() == pytest.approx(min(height, r), abs=2e-3)
+        d = np.hypot(np.linalg.norm(arc[:, :2] - hinge[:2], axis=1), rise)
+        assert d.max() <= r + 1e-9
+
+
+def test_the_planned_tool_path_turns_the_layer_over_the_fold(setup):
+    _model, plant, arm, tcp, table_z = setup
+    pick, place = np.array([0.55, 0.08, table_z + 0.008]), np.array([0.40, -0.12, table_z])
+    result = plan_pick_place(plant, plant.CreateDefaultContext(), arm, tcp, pick, place,
+                             table_z)
+    assert result.success, result.reason
+    phases = result.plan.phase_of_knot
+    poses = _tcp_points(plant, arm, tcp, result.plan.q_knots)
+    closed = [X.translation() for X, ph in zip(poses, phases, strict=True)
+              if ph in ("lift", "lower")]
+    assert len(closed) > 10
+    # The fold line is the perpendicular bisector of pick → place; measured from the
+    # fingertips' height at the close, no closed-hand point is farther from it than the pick.
+    u = (place - pick)[:2] / np.linalg.norm((place - pick)[:2])
+    mid = 0.5 * (pick + place)[:2]
+    z0 = poses[phases.index("close")].translation()[2]
+    along = np.array([(p[:2] - mid) @ u for p in closed])
+    d = np.hypot(along, np.array([p[2] for p in closed]) - z0)
+    r = 0.5 * np.linalg.norm((place - pick)[:2])
+    assert d.max() <= r + 3e-3
+    assert max(p[2] for p in closed) > z0 + 0.08, "it turns the layer over, not along"
