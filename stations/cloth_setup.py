@@ -194,7 +194,8 @@ def _generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Collid
         frame = ("garment_center" if table is not None
                  and plant.HasFrameNamed("garment_center", table) else "top_center")
         top = _frame_pose(plant, context, "table", frame).translation()
-        return lay_flat(specs[0], top[2], top[:2], folds=first.folds, seed=seed)
+        return lay_flat(specs[0], top[2], top[:2], folds=first.folds, seed=seed,
+                        colliders=colliders, X_WS=X_WS)
     if first.placement == "board":
         X_WB = _frame_pose(plant, context, "board", "top_center")
         yaw = float(np.arctan2(X_WB.rotation().matrix()[1, 0], X_WB.rotation().matrix()[0, 0]))

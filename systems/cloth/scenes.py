@@ -75,22 +75,30 @@ def flat_layout(model: ClothModel, r: float, garment: int | None = None
 
 
 def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[float],
-             folds: int = 0, seed: int = 0, params: ClothParams | None = None) -> Scene:
+             folds: int = 0, seed: int = 0, params: ClothParams | None = None,
+             colliders: Colliders | None = None, X_WS: np.ndarray | None = None,
+             settle_s: float = 1.0, dt: float = 0.01) -> Scene:
     """A garment flat on a surface at height ``surface_z_m``, folded ``folds`` times (0–2)
-    over random lines near its middle; random yaw.
+    over random lines near its middle; random yaw. With ``colliders`` (the table) the cloth
+    then settles for ``settle_s`` under gravity, with self-collision when folded: a fold
+    laid as a sharp crease does not stay exactly where it was laid (a light knit's flap
+    slides and rolls by up to 15 cm in its first second), so the ground truth describes the
+    settled cloth that a camera will see.
 
-    Ground truth: ``fold_edges_W`` (list of (2, 3) segments along each fold's outer edge),
-    ``layers`` (N,) how many times each particle was folded over, ``yaw_rad``.
+    Ground truth: ``fold_edges_W`` (list of (2, 3) segments along each fold's hinge:
+    :func:`hinge_segment`), ``layers`` (N,) how many times each particle was folded over,
+    ``yaw_rad``.
     """
     if folds not in (0, 1, 2):
         raise ValueError(f"folds must be 0, 1 or 2, got {folds!r}")
+    check_nonnegative("settle_s", settle_s)
     rng = np.random.default_rng(seed)
     params = params or ClothParams(self_collision=folds > 0)
     model = build_model([garment])
     r = fold_radius(model, params)
     xy, z = flat_layout(model, r)
     layers = np.zeros(model.n_particles, dtype=np.int64)
-    edges_xy = []
+    lifted_by_fold = []
     angle = rng.uniform(-0.25, 0.25) + (0.5 * np.pi if rng.uniform() < 0.5 else 0.0)
     for k in range(folds):
         a = angle + k * 0.5 * np.pi + rng.uniform(-0.2, 0.2)
@@ -98,28 +106,42 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
         lo, hi = xy.min(0), xy.max(0)
         point = 0.5 * (lo + hi) + rng.uniform(-0.12, 0.12) * (hi - lo) * np.abs(normal)
         lifted = (xy - point) @ normal > 0
-        xy, z, hinge = fold_layout(xy, z, point, normal, r)
+        xy, z, _ = fold_layout(xy, z, point, normal, r)
         layers[lifted] += 1
-        t = np.array([-normal[1], normal[0]])
-        if hinge.any():
-            proj = (xy[hinge] - point) @ t
-            edge_at = point + float(((xy[hinge] - point) @ normal).max()) * normal
-            edges_xy.append((edge_at + proj.min() * t, edge_at + proj.max() * t,
-                             float(z[hinge].max())))
+        lifted_by_fold.append(lifted)
     yaw = rng.uniform(-np.pi, np.pi)
     R = rotation_2d(yaw)
     centre = np.asarray(center_xy_m, dtype=float)
     offset = 0.5 * (xy.min(0) + xy.max(0))
     world_xy = (xy - offset) @ R.T + centre
     base = surface_z_m + 0.5 * model.thickness
-    positions = np.column_stack([world_xy, base + z])
-    fold_edges = [np.array([[*((p0 - offset) @ R.T + centre), surface_z_m + h],
-                            [*((p1 - offset) @ R.T + centre), surface_z_m + h]])
-                  for p0, p1, h in edges_xy]
-    state = ClothState.at_rest(model, positions)
+    state = ClothState.at_rest(model, np.column_stack([world_xy, base + z]))
+    if colliders is not None:
+        for _ in range(round(settle_s / dt)):
+            state = step(model, state, params, colliders, X_WS, dt).state
+        state = replace(state, step_count=0, time_s=0.0)
+    fold_edges = [hinge_segment(model, state.positions, lifted) for lifted in lifted_by_fold]
     gt = {"garment": garment.name, "folds": folds, "fold_edges_W": fold_edges,
           "layers": layers, "yaw_rad": yaw, "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt)
+
+
+def hinge_segment(model: ClothModel, positions: np.ndarray, lifted: np.ndarray) -> np.ndarray:
+    """(2, 3) the hinge of a fold: the line through the midpoints of the mesh edges that
+    join a folded-over particle (``lifted``) to one left in place, fitted by principal
+    components in the table plane, from its first to its last midpoint along that line, at
+    their highest z."""
+    d = model.distance
+    cross = lifted[d.i] != lifted[d.j]
+    mid = 0.5 * (positions[d.i[cross]] + positions[d.j[cross]])
+    if len(mid) < 2:
+        raise ValueError("a fold with fewer than two mesh edges across its hinge")
+    c = mid[:, :2].mean(axis=0)
+    _, _, vt = np.linalg.svd(mid[:, :2] - c, full_matrices=False)
+    t = vt[0]
+    s = (mid[:, :2] - c) @ t
+    z = float(mid[:, 2].max())
+    return np.array([[*(c + s.min() * t), z], [*(c + s.max() * t), z]])
 
 
 def wrinkled_on_board(garment: GarmentSpec, board_z_m: float, center_xy_m: Sequence[float],

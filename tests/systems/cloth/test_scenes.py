@@ -113,3 +113,30 @@ def test_polo_collar_ground_truth():
     collar = scene.ground_truth["collar_indices"]
     assert len(collar) > 20
     assert np.all(scene.model.mesh.part[collar] == Part.COLLAR)
+
+
+def test_the_fold_edge_is_the_hinge_of_the_fold():
+    """Unsettled, the fold edge runs along the fold line across the whole towel (0.55 m
+    wide); settled on a table, it still has the folded-over layer on one side of it."""
+    laid = lay_flat(GARMENTS["towel"], TABLE_TOP_Z, (0.0, 0.0), folds=1, seed=3)
+    (edge,) = laid.ground_truth["fold_edges_W"]
+    flap = laid.ground_truth["layers"] > 0
+    t = (edge[1, :2] - edge[0, :2]) / np.linalg.norm(edge[1, :2] - edge[0, :2])
+    n = np.array([-t[1], t[0]])
+
+    def sides(positions):
+        return (positions[:, :2] - edge[0, :2]) @ n
+
+    assert np.linalg.norm(edge[1] - edge[0]) > 0.3
+    colliders, X_WS = build(floor() + table())
+    settled = lay_flat(GARMENTS["towel"], TABLE_TOP_Z, (0.0, 0.0), folds=1, seed=3,
+                       colliders=colliders, X_WS=X_WS)
+    assert settled.state.time_s == 0.0
+    assert not np.allclose(settled.state.positions, laid.state.positions)
+    (edge,) = settled.ground_truth["fold_edges_W"]
+    t = (edge[1, :2] - edge[0, :2]) / np.linalg.norm(edge[1, :2] - edge[0, :2])
+    n = np.array([-t[1], t[0]])
+    s = sides(settled.state.positions)
+    side = np.sign(np.median(s[flap]))
+    assert np.mean(side * s[flap] > -0.01) > 0.97, "the flap lies on one side of its hinge"
+    assert np.mean(side * s[~flap] > -0.01) > 0.97, "and over the layer it was folded onto"
