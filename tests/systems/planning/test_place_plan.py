@@ -34,7 +34,7 @@ def _tcp_points(plant, arm, tcp, q_knots):
     return out
 
 
-def test_pick_and_place_goes_down_at_the_pick_and_releases_above_the_place(setup):
+def test_pick_and_place_goes_down_at_the_pick_turns_the_layer_over_and_releases(setup):
     _model, plant, arm, tcp, table_z = setup
     pick, place = np.array([0.55, 0.08, table_z + 0.01]), np.array([0.40, -0.12, table_z])
     result = plan_pick_place(plant, plant.CreateDefaultContext(), arm, tcp, pick, place,
@@ -61,6 +61,17 @@ def test_pick_and_place_goes_down_at_the_pick_and_releases_above_the_place(setup
     assert plan.width_knots_m[close] == params.pick.closed_width_m
     assert plan.width_knots_m[release] == params.pick.open_width_m
     assert plan.phase_of_knot[-1] == "retreat"
+    # Closed, the hand turns the layer over the fold line (the perpendicular bisector of
+    # pick → place): measured from the height of the close, no point of its path is farther
+    # from that line than the pick.
+    closed = [X.translation() for X, phase in zip(poses, plan.phase_of_knot, strict=True)
+              if phase in ("lift", "lower")]
+    assert len(closed) > 10
+    mid = 0.5 * (pick + place)[:2]
+    d = np.hypot([(p[:2] - mid) @ along for p in closed],
+                 [p[2] - at_pick[2] for p in closed])
+    assert d.max() <= 0.5 * np.linalg.norm((place - pick)[:2]) + 3e-3
+    assert max(p[2] for p in closed) > at_pick[2] + 0.08, "it turns the layer over"
 
 
 def test_unreachable_or_degenerate_pick_and_place_gives_a_reason(setup):
@@ -128,26 +139,3 @@ def test_the_fold_over_arc_never_pulls_on_the_fold():
         assert rise.max() == pytest.approx(min(height, r), abs=2e-3)
         d = np.hypot(np.linalg.norm(arc[:, :2] - hinge[:2], axis=1), rise)
         assert d.max() <= r + 1e-9
-
-
-def test_the_planned_tool_path_turns_the_layer_over_the_fold(setup):
-    _model, plant, arm, tcp, table_z = setup
-    pick, place = np.array([0.55, 0.08, table_z + 0.008]), np.array([0.40, -0.12, table_z])
-    result = plan_pick_place(plant, plant.CreateDefaultContext(), arm, tcp, pick, place,
-                             table_z)
-    assert result.success, result.reason
-    phases = result.plan.phase_of_knot
-    poses = _tcp_points(plant, arm, tcp, result.plan.q_knots)
-    closed = [X.translation() for X, ph in zip(poses, phases, strict=True)
-              if ph in ("lift", "lower")]
-    assert len(closed) > 10
-    # The fold line is the perpendicular bisector of pick → place; measured from the
-    # fingertips' height at the close, no closed-hand point is farther from it than the pick.
-    u = (place - pick)[:2] / np.linalg.norm((place - pick)[:2])
-    mid = 0.5 * (pick + place)[:2]
-    z0 = poses[phases.index("close")].translation()[2]
-    along = np.array([(p[:2] - mid) @ u for p in closed])
-    d = np.hypot(along, np.array([p[2] for p in closed]) - z0)
-    r = 0.5 * np.linalg.norm((place - pick)[:2])
-    assert d.max() <= r + 3e-3
-    assert max(p[2] for p in closed) > z0 + 0.08, "it turns the layer over, not along"
