@@ -11,7 +11,8 @@ Modes (abstract state, advanced by a periodic unrestricted update):
   pick, ``PLACE_FRACTIONS``) and executed; ``already
   unfolded`` or ``no garment`` → ``done``; a failed stage or an unreachable pick or place →
   ``done`` with the reason;
-* ``execute`` — follow the motion plan; then ``wait`` ``settle_s`` and perceive again, until
+* ``execute`` — follow the motion plan, which ends back where the arm perceived from (out
+  of the camera's view); then ``wait`` ``settle_s`` and perceive again, until
   ``max_actions`` actions have been made (the last one is still perceived, so the status
   says whether the garment ended flat).
 
@@ -88,6 +89,7 @@ class _TaskState:
     start_s: float
     next_perception_s: float
     q_hold: np.ndarray
+    q_view: np.ndarray  # where the arm perceives from (its measured start: out of view)
 
 
 class UnfoldSequencer(LeafSystem):
@@ -146,7 +148,8 @@ class UnfoldSequencer(LeafSystem):
             "unfold_plan", AbstractValue.Make(UnfoldPlan.no_garment("not connected")))
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * self._n)
         self._state = self.DeclareAbstractState(AbstractValue.Make(
-            _TaskState(UnfoldStatus(), None, 0.0, float(perceive_at_s), q_initial.copy())))
+            _TaskState(UnfoldStatus(), None, 0.0, float(perceive_at_s), q_initial.copy(),
+                       q_initial.copy())))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._hold_measured)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
         timed = {self.all_state_ticket(), self.time_ticket()}
@@ -169,9 +172,23 @@ class UnfoldSequencer(LeafSystem):
 
     def _hold_measured(self, context: Context, state: State) -> None:
         """Seeds the command from the measured arm (ARCHITECTURE §8): until its first
-        plan, the arm holds where it is."""
-        self._set(state, replace(self._task(context),
-                                 q_hold=self._arm_state.Eval(context)[: self._n].copy()))
+        plan, the arm holds where it is, and it perceives from there after every action."""
+        q = self._arm_state.Eval(context)[: self._n].copy()
+        self._set(state, replace(self._task(context), q_hold=q, q_view=q.copy()))
+
+    def _back_to_view(self, plan: ArmPlan, q_view: np.ndarray) -> ArmPlan:
+        """``plan`` followed by a joint-space move back to ``q_view`` (phase ``clear_view``),
+        so that the next perception does not see the arm over the garment."""
+        speeds = self._params.pick.speeds
+        q_end = plan.q_knots[-1]
+        dt = max(speeds.min_segment_s,
+                 float(np.max(np.abs(q_view - q_end))) / speeds.joint_speed_rad_s)
+        self._plant.SetPositions(self._plant_context, self._arm, q_view)
+        p_view = self._tcp.CalcPoseInWorld(self._plant_context).translation()
+        back = ArmPlan(np.array([0.0, dt]), np.vstack([q_end, q_view]),
+                       np.full(2, plan.width_knots_m[-1]), ("start", "clear_view"),
+                       np.vstack([plan.tool_points_W[-1], p_view]))
+        return plan.then(back)
 
     def _update(self, context: Context, state: State) -> None:
         task = self._task(context)
@@ -220,7 +237,8 @@ class UnfoldSequencer(LeafSystem):
         step = replace(step, executed=True, motion_time_s=motion_s)
         running = replace(status, mode="execute", phase=motion.plan.phase_at(0.0),
                           steps=(*status.steps, step), actions=status.actions + 1)
-        self._set(state, replace(task, status=running, plan=motion.plan, start_s=t))
+        self._set(state, replace(task, status=running, start_s=t,
+                                 plan=self._back_to_view(motion.plan, task.q_view)))
 
     def _calc_arm(self, context: Context, output: BasicVector) -> None:
         task = self._task(context)

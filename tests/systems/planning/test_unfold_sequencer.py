@@ -55,9 +55,33 @@ def test_an_ok_plan_is_picked_and_placed_up_to_the_action_limit(setup):
                       place_W=np.array([0.42, -0.10, table_z]), pick_place=True)
     _, _, s = _run(setup, plan, 1.0)
     assert s.mode == "execute" and s.actions == 1 and s.steps[0].executed
-    _, _, s = _run(setup, plan, 60.0, max_actions=2)
+    seq, context, s = _run(setup, plan, 60.0, max_actions=2)
     assert s.mode == "done" and s.actions == 2
     assert "2 actions" in s.reason and len(s.steps) == 3  # the last one is still perceived
+    # Each action ends back where the arm perceived from, out of the camera's view.
+    np.testing.assert_allclose(seq.GetOutputPort("arm_position").Eval(context), setup[2])
+
+
+def test_the_arm_clears_the_view_high_above_the_table(setup):
+    """The move back to the perception pose after the place keeps the fingertips well
+    above the placed garment (a joint-space move, sampled densely)."""
+    _model, plant, q0, table_z = setup
+    plan = UnfoldPlan(OK, pick_W=np.array([0.55, 0.05, table_z + 0.01]),
+                      place_W=np.array([0.42, -0.10, table_z]), pick_place=True)
+    seq, context, _ = _run(setup, plan, 1.0)
+    arm_plan = seq._task(context).plan
+    assert arm_plan.phase_of_knot[-1] == "clear_view"
+    start, end = arm_plan.phase_times("clear_view")
+    arm = plant.GetModelInstanceByName("arm")
+    tcp = plant.GetFrameByName("grasp_center", plant.GetModelInstanceByName("gripper"))
+    plant_context = plant.CreateDefaultContext()
+    tip = seq.params.pick.tcp_above_fingertips_m
+    lowest = np.inf
+    for t in np.linspace(start, end, 50):
+        plant.SetPositions(plant_context, arm, arm_plan.arm_trajectory.value(t).ravel())
+        lowest = min(lowest, tcp.CalcPoseInWorld(plant_context).translation()[2] - tip)
+    assert lowest > table_z + 0.05
+    np.testing.assert_allclose(arm_plan.q_knots[-1], q0)
 
 
 def test_an_unreachable_plan_ends_with_the_reason(setup):
