@@ -19,6 +19,9 @@ import argparse
 import json
 from pathlib import Path
 
+import cv2
+import numpy as np
+
 from diagrams.unfolding import GARMENTS, episode_scenario, run_episode, summarize
 from stations.scenario import load_scenario, scenario_file
 
@@ -75,8 +78,43 @@ def summary(files: list[Path], out: Path) -> dict:
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=1))
+    plot_coverage(records, out.with_name("unfolding_coverage.png"))
     print(json.dumps(figures, indent=1))
     return figures
+
+
+def plot_coverage(records: list[dict], path: Path) -> None:
+    """Bars of the mean coverage before, after 1 and after 2 actions (a trial that ended
+    earlier keeps its last value) per category, single folds left and double folds right,
+    with the 0.95 aim as a line."""
+    W, H, left, bottom, top = 900, 360, 50, 60, 40
+    img = np.full((H, W, 3), 255, np.uint8)
+
+    def y(v: float) -> int:
+        return round(H - bottom - v * (H - bottom - top))
+
+    for v in (0.0, 0.25, 0.5, 0.75, 1.0):
+        cv2.line(img, (left, y(v)), (W - 10, y(v)), (225, 225, 225), 1)
+        cv2.putText(img, f"{v:.2f}", (5, y(v) + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
+    cv2.line(img, (left, y(0.95)), (W - 10, y(0.95)), (0, 0, 200), 1)
+    colours = ((170, 170, 170), (200, 140, 60), (60, 160, 60))
+    slot = (W - left - 10) / (2 * len(GARMENTS))
+    for f, folds in enumerate((1, 2)):
+        for c, name in enumerate(GARMENTS):
+            rows = [r["coverage"] for r in records
+                    if r.get("category") == name and r["folds"] == folds and r["coverage"]]
+            x0 = left + (f * len(GARMENTS) + c) * slot
+            for k in range(3):
+                if rows:
+                    mean = float(np.mean([cov[min(k, len(cov) - 1)] for cov in rows]))
+                    x = round(x0 + 8 + k * (slot - 16) / 3)
+                    cv2.rectangle(img, (x, y(mean)), (round(x + (slot - 16) / 3) - 2, y(0)),
+                                  colours[k], -1)
+            cv2.putText(img, f"{name} x{folds}", (round(x0 + 4), H - bottom + 18),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
+    cv2.putText(img, "coverage: before / after 1 / after 2 actions (red: aim 0.95)",
+                (left, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1)
+    cv2.imwrite(str(path), img)
 
 
 def main() -> None:
