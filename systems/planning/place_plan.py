@@ -41,10 +41,10 @@ PHASES = ("move_over", "descend", "close", "lift", "lower", "release", "retreat"
 
 @dataclass(frozen=True)
 class PlaceParams:
-    """The pick (``pick``; its lift is the carrying height) and the placing motion."""
+    """The pick (``pick``: the fingertips close at the pick point, the top of the picked
+    layer, grasp depth 0; its lift height is the fold-over arc's greatest) and the placing
+    motion."""
 
-    # The fingertips close at the pick point, the top of the picked layer (grasp depth 0),
-    # never below the table plus 1 mm; the lift height is the fold-over arc's greatest.
     pick: PickParams = field(default_factory=lambda: PickParams(
         grasp_depth_m=0.0, lift_height_m=0.12, hold_s=0.0, open_width_m=0.08))
     place_height_m: float = 0.02  # fingertips above the table when the gripper opens
@@ -78,8 +78,8 @@ def fold_over_points(p_start: np.ndarray, p_end: np.ndarray, height_m: float, st
     p(φ) = c + r cos φ u + (z(φ) + h sin φ) e_z for φ from 0 to π, with c the horizontal
     midpoint, r half the horizontal distance, u the unit vector from c toward ``p_start``,
     z(φ) the heights of the ends blended linearly in φ, and h = min(``height_m``, r).
-    With h ≤ r, |p(φ) − c|² = r² cos² φ + h² sin² φ ≤ r²: no point is farther from the
-    hinge through c than the ends."""
+    With h ≤ r, measured from the blended height, |p(φ) − c|² = r² cos² φ + h² sin² φ
+    ≤ r²: no point is farther from the hinge through c than the ends."""
     p_start, p_end = np.asarray(p_start, float), np.asarray(p_end, float)
     d = p_start[:2] - p_end[:2]
     r = 0.5 * float(np.linalg.norm(d))
