@@ -82,8 +82,8 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     over random lines near its middle; random yaw. With ``colliders`` (the table) the cloth
     then settles for ``settle_s`` under gravity, with self-collision when folded: a fold
     laid as a sharp crease does not stay exactly where it was laid (a light knit's flap
-    slides and rolls, most of its particles by up to 13 cm in its first second), so the
-    ground truth describes the settled cloth that a camera will see.
+    slides and rolls: one particle in twenty moves more than 13 cm in its first 0.25 s), so
+    the ground truth describes the settled cloth that a camera will see.
 
     Ground truth: ``fold_edges_W`` (list of (2, 3) segments along each fold's hinge:
     :func:`hinge_segment`), ``layers`` (N,) how many times each particle was folded over,
