@@ -35,6 +35,7 @@ from systems.planning.tool_path import (
     MotionSpeeds,
     ToolTarget,
     follow_tool_targets,
+    joint_path_plan,
     line_points,
     minimal_rotation,
     pose_path_targets,
@@ -314,18 +315,11 @@ class LoadPlanner:
         else:
             q_path = result.q_path
         q_arm = q_path[:, self._moving]
-        times, tool = [0.0], []
-        for k, q in enumerate(q_arm):
-            if k > 0:
-                dq = float(np.max(np.abs(q - q_arm[k - 1])))
-                times.append(times[-1] + max(0.25 * params.speeds.min_segment_s,
-                                             dq / params.speeds.joint_speed_rad_s))
+        tool = []
+        for q in q_arm:
             self.plant.SetPositions(self.context, self.full(q))
             tool.append(self.tcp.CalcPoseInWorld(self.context).translation())
-        if len(times) == 2:
-            times[1] = max(times[1], params.speeds.min_segment_s)
-        return ArmPlan(np.array(times), q_arm, np.full(len(times), width_m),
-                       ("start",) + (phase,) * (len(times) - 1), np.array(tool))
+        return joint_path_plan(q_arm, np.array(tool), params.speeds, width_m, phase)
 
     def _follow(self, plan: ArmPlan, targets: list[ToolTarget], speeds: MotionSpeeds,
                 width_m: float, min_distance_m: float | None = None) -> ArmPlan | str:

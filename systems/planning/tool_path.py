@@ -149,6 +149,23 @@ def follow_tool_targets(
                                  tuple(phases), np.array(tool_points)))
 
 
+def joint_path_plan(q_knots: np.ndarray, tool_points_W: np.ndarray, speeds: MotionSpeeds,
+                    width_m: float, phase: str) -> ArmPlan:
+    """A joint-space path (K, n) as a timed plan of one ``phase`` at finger width
+    ``width_m``: each segment takes the joint move at ``joint_speed_rad_s`` but at least a
+    quarter of ``min_segment_s``, a single segment at least ``min_segment_s``.
+    ``tool_points_W`` (K, 3) are the TCP positions at the knots."""
+    q_knots = np.asarray(q_knots, dtype=float)
+    dt = [max(0.25 * speeds.min_segment_s,
+              float(np.max(np.abs(b - a))) / speeds.joint_speed_rad_s)
+          for a, b in itertools.pairwise(q_knots)]
+    if len(dt) == 1:
+        dt[0] = max(dt[0], speeds.min_segment_s)
+    return ArmPlan(np.concatenate([[0.0], np.cumsum(dt)]), q_knots,
+                   np.full(len(q_knots), width_m), ("start",) + (phase,) * len(dt),
+                   np.asarray(tool_points_W, dtype=float))
+
+
 def minimal_rotation(a: np.ndarray, b: np.ndarray) -> RotationMatrix:
     """The smallest rotation taking unit vector ``a`` to unit vector ``b`` (Rodrigues)."""
     a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)

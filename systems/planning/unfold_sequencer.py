@@ -31,6 +31,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.place_plan import PlaceParams, plan_pick_place
+from systems.planning.tool_path import joint_path_plan
 from systems.unfolding.planner import ALREADY_UNFOLDED, NO_GARMENT, OK, UnfoldPlan
 
 # Ours: when the mirrored place point is out of the arm's reach, the place is moved back
@@ -179,16 +180,11 @@ class UnfoldSequencer(LeafSystem):
     def _back_to_view(self, plan: ArmPlan, q_view: np.ndarray) -> ArmPlan:
         """``plan`` followed by a joint-space move back to ``q_view`` (phase ``clear_view``),
         so that the next perception does not see the arm over the garment."""
-        speeds = self._params.pick.speeds
-        q_end = plan.q_knots[-1]
-        dt = max(speeds.min_segment_s,
-                 float(np.max(np.abs(q_view - q_end))) / speeds.joint_speed_rad_s)
         self._plant.SetPositions(self._plant_context, self._arm, q_view)
         p_view = self._tcp.CalcPoseInWorld(self._plant_context).translation()
-        back = ArmPlan(np.array([0.0, dt]), np.vstack([q_end, q_view]),
-                       np.full(2, plan.width_knots_m[-1]), ("start", "clear_view"),
-                       np.vstack([plan.tool_points_W[-1], p_view]))
-        return plan.then(back)
+        return plan.then(joint_path_plan(
+            np.vstack([plan.q_knots[-1], q_view]), np.vstack([plan.tool_points_W[-1], p_view]),
+            self._params.pick.speeds, plan.width_knots_m[-1], "clear_view"))
 
     def _update(self, context: Context, state: State) -> None:
         task = self._task(context)
