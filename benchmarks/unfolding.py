@@ -4,7 +4,8 @@ half single- and half double-folded; pick & place stage success 70.3 %) and beyo
 * ``trials``: seeded episodes of the whole task diagram (``diagrams.unfolding``), each a
   garment laid flat and folded by the cloth generator, perceived, picked and placed until
   flat or ``MAX_ACTIONS``; each trial's metrics are appended to the JSON as it finishes, so a
-  long run can be split (``--start``: the first position in :func:`trial_order`) and resumed.
+  long run can be split (``--start``: the first position in :func:`trial_order`,
+  ``--count``: how many positions) and resumed.
 * ``summary``: merges them into ``benchmarks/results/unfolding.json`` and prints per-stage
   success (segmentation, clustering, pick & place; aim ≥ 90 % pick & place), coverage after 1
   and 2 actions (aim ≥ 0.95 after single-fold unfolding), and planning time per capture.
@@ -122,6 +123,8 @@ def main() -> None:
     sub = parser.add_subparsers(dest="command")  # none: the summary of the saved results
     t = sub.add_parser("trials")
     t.add_argument("--start", type=int, default=0)
+    t.add_argument("--count", type=int, default=None,
+                   help="trial positions to run from --start (default: the rest)")
     t.add_argument("--trials", type=int, default=20, help="per category")
     t.add_argument("--categories", default=",".join(GARMENTS))
     t.add_argument("--scenario-name", default="default")
@@ -134,7 +137,8 @@ def main() -> None:
         if unknown:
             parser.error(f"--categories: unknown {', '.join(unknown)} (known: "
                          f"{', '.join(GARMENTS)})")
-        trials(args.start, args.trials - args.start, args.trials, categories,
+        count = args.trials - args.start if args.count is None else args.count
+        trials(args.start, count, args.trials, categories,
                args.scenario_name, RESULTS / f"unfolding_trials{args.file_tag}.json")
     else:
         summary(sorted(RESULTS.glob("unfolding_trials*.json")), RESULTS / "unfolding.json")

@@ -15,10 +15,13 @@ first perception, as the paper's per-stage success (Tables 1–2):
   with IoU ≥ ``SEGMENTATION_IOU``;
 * ``clustering``: at least ``CLUSTER_ON_FLAP`` of the highest region lies over cloth that
   was folded over (a particle with ``layers`` ≥ 1 under it);
-* ``pick_place``: the pick point lies on the folded-over cloth (its nearest particle, within
-  ``PICK_TOLERANCE_M``, has ``layers`` ≥ 1) and the place point lies within
-  ``PLACE_TOLERANCE_M`` of where that particle goes when the last fold is undone (its mirror
-  about the true fold edge).
+* ``pick_place``: the pick point lies on the folded-over cloth and the place point lies
+  within ``PLACE_TOLERANCE_M`` of where the cloth under the pick goes when the last fold is
+  undone (the pick's mirror about the true fold edge). "On the folded-over cloth": the
+  topmost mesh triangle over the pick point (:func:`top_triangle`, the cloth a gripper
+  coming down meets first) was folded over (all its particles have ``layers`` ≥ 1). Not
+  the particle nearest to the pick in the table plane: where a flap lies on the layer it
+  was folded from, the particles of both layers are equally near.
 
 ``coverage`` (`systems.cloth.coverage`) is measured before the first action and after each
 one (when the cloth has settled for the next perception, or at the end).
@@ -68,7 +71,6 @@ SETTLE_S = 1.5
 POLL_S = 0.25
 SEGMENTATION_IOU = 0.8
 CLUSTER_ON_FLAP = 0.7
-PICK_TOLERANCE_M = 0.02
 PLACE_TOLERANCE_M = 0.05
 
 
@@ -153,13 +155,30 @@ def score_stages(plan: UnfoldPlan, positions: np.ndarray, triangles: np.ndarray,
         out["clustering"] = bool(region.any() and flap_mask[region].mean() >= CLUSTER_ON_FLAP)
     edges = truth.get("fold_edges_W", [])
     if plan.pick_place and len(edges) and np.all(np.isfinite(plan.pick_W)):
-        d = np.hypot(*(positions[:, :2] - plan.pick_W[:2]).T)
-        i = int(np.argmin(d))
-        on_flap = d[i] <= PICK_TOLERANCE_M and layers[i] >= 1
-        target = _mirror(positions[i, :2], np.asarray(edges[-1]))
+        top = top_triangle(positions, triangles, plan.pick_W[:2])
+        on_flap = top is not None and layers[triangles[top]].min() >= 1
+        target = _mirror(plan.pick_W[:2], np.asarray(edges[-1]))
         out["pick_place"] = bool(on_flap and np.hypot(*(target - plan.place_W[:2]))
                                  <= PLACE_TOLERANCE_M)
     return out
+
+
+def top_triangle(positions: np.ndarray, triangles: np.ndarray, xy: np.ndarray) -> int | None:
+    """The index of the highest triangle over the point ``xy`` of the table plane: among the
+    triangles whose projection contains it (barycentric coordinates all ≥ 0), the one whose
+    plane is highest there; None when no triangle lies over it."""
+    a, b, c = (positions[triangles[:, k]] for k in range(3))
+    e1, e2, r = b[:, :2] - a[:, :2], c[:, :2] - a[:, :2], np.asarray(xy, float) - a[:, :2]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    ok = np.abs(det) > 1e-12
+    det = np.where(ok, det, 1.0)
+    u = (r[:, 0] * e2[:, 1] - r[:, 1] * e2[:, 0]) / det
+    v = (e1[:, 0] * r[:, 1] - e1[:, 1] * r[:, 0]) / det
+    inside = ok & (u >= 0) & (v >= 0) & (u + v <= 1)
+    if not inside.any():
+        return None
+    z = a[:, 2] + u * (b[:, 2] - a[:, 2]) + v * (c[:, 2] - a[:, 2])
+    return int(np.flatnonzero(inside)[np.argmax(z[inside])])
 
 
 # -- an episode -------------------------------------------------------------------------------

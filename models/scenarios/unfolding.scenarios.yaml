@@ -13,15 +13,21 @@ default: &default
     - add_weld: {parent: world, child: floor::__model__}
     - add_model: {name: pedestal, file: package://laundry_station/scene/pedestal.sdf}
     - add_weld: {parent: world, child: pedestal::__model__}
+    # The longer-reach arm of the family (1.2 m; the paper's ABB IRB 2400 reaches 1.55 m):
+    # a 1 m garment's far edge and the places mirrored beyond its outline lie out to 0.9 m
+    # from the base axis, and the A0509 reaches straight down to the table only within
+    # 0.70 m (13 of the 100 benchmark trials stopped there). The A0912 reaches straight
+    # down from 0.05 to 1.0 m (an IK reach map). Its perception pose holds the gripper
+    # 0.18 m out and 0.15 m above the table's near edge, out of the camera's way.
     - add_model:
         name: arm
-        file: package://laundry_station/arm/cobot_a0509.sdf
+        file: package://laundry_station/arm/cobot_a0912.sdf
         default_joint_positions:
           joint1: [0.0]
-          joint2: [-0.35]
-          joint3: [1.9]
+          joint2: [-0.6]
+          joint3: [2.3]
           joint4: [0.0]
-          joint5: [1.6]
+          joint5: [1.45]
           joint6: [0.0]
     - add_weld: {parent: pedestal::top_center, child: arm::base_link}
     - add_model: {name: gripper, file: package://laundry_station/grippers/parallel_gripper.sdf}
@@ -30,8 +36,7 @@ default: &default
     - add_weld:
         parent: world
         child: table::__model__
-        # 0.56 m out, not further: the arm reaches straight down to the table top only within
-        # about 0.70 m of its base axis (an IK reach map), and the garment lies at the middle.
+        # 0.56 m out: the camera above its middle sees the whole table.
         X_PC: {translation: [0.56, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
     # The garment lies 12 cm nearer the arm than the table's middle, so that the place points
     # of its folds (mirrored beyond its outline) stay within the arm's reach.

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder
@@ -58,29 +59,56 @@ WOOD = Friction(mu_dynamic=0.5, mu_static=0.6)
 
 
 # =============================================================================================
-# 1. Collaborative arm, close to the Doosan A0509 (reach 900 mm, payload 5 kg, 21 kg).
+# 1. Collaborative arms of one family: close to the Doosan A0509 (reach 900 mm, payload 5 kg,
+#    21 kg), and a longer-reach one close to the Doosan A0912 (reach 1200 mm, payload 9 kg,
+#    31 kg) for the unfolding table, where a 1 m garment and the places mirrored beyond it
+#    need more than the A0509's 0.70 m straight-down reach (Estévez et al. used an ABB
+#    IRB 2400, reach 1.55 m).
 
-A0509_D1 = 0.1555  # base bottom to joint 2 (shoulder) axis
-A0509_UPPER_ARM = 0.409  # joint 2 to joint 3
-A0509_FOREARM = 0.367  # joint 3 to joint 5 (wrist centre)
-A0509_WRIST = 0.124  # joint 5 to the tool flange surface
 J1_Z = 0.075  # joint 1 sits on top of the base housing
 J4_ABOVE_J3 = 0.10  # forearm roll joint, part-way up the forearm
 J6_ABOVE_J5 = 0.06  # flange roll joint
-ARM_LINK_MASSES = {  # sum 21.0 kg (A0509 spec sheet: 21 kg)
-    "base_link": 3.0, "link1": 3.7, "link2": 5.8, "link3": 2.6,
-    "link4": 2.6, "link5": 2.2, "link6": 1.1,
-}
 
 
-def cobot_a0509() -> Model:
-    z2 = A0509_D1
-    z3 = z2 + A0509_UPPER_ARM
+class CobotSpec(NamedTuple):
+    """The kinematics, masses and joint ratings of one arm of the family."""
+
+    name: str
+    d1: float  # base bottom to joint 2 (shoulder) axis
+    upper_arm: float  # joint 2 to joint 3
+    forearm: float  # joint 3 to joint 5 (wrist centre)
+    wrist: float  # joint 5 to the tool flange surface
+    masses: dict  # per link, kg
+    velocities: tuple  # rad/s, joints 1–6
+    efforts: tuple  # N·m, joints 1–6
+    about: str  # the comment's first line
+
+
+A0509 = CobotSpec(
+    "cobot_a0509", d1=0.1555, upper_arm=0.409, forearm=0.367, wrist=0.124,
+    masses={"base_link": 3.0, "link1": 3.7, "link2": 5.8, "link3": 2.6,  # sum 21.0 kg
+            "link4": 2.6, "link5": 2.2, "link6": 1.1},
+    velocities=(3.1, 3.1, 3.1, 3.9, 3.9, 3.9), efforts=(190.0, 190.0, 100.0, 30.0, 30.0, 30.0),
+    about="6-DOF collaborative arm close to the Doosan A0509 (reach 0.9 m, payload 5 kg, 21 kg).")
+# The A0912's reach, payload and mass are its spec sheet's; its link lengths here split the
+# extra reach between upper arm and forearm as the A0509's are split (wrist unchanged), and
+# the joint ratings are those of the family's 9–10 kg arms (J1–J3 150 °/s; 346/346/163 N·m).
+A0912 = CobotSpec(
+    "cobot_a0912", d1=0.1555, upper_arm=0.567, forearm=0.509, wrist=0.124,
+    masses={"base_link": 4.0, "link1": 5.0, "link2": 9.0, "link3": 3.6,  # sum 31.0 kg
+            "link4": 4.2, "link5": 3.4, "link6": 1.8},
+    velocities=(2.6, 2.6, 3.1, 3.9, 3.9, 3.9), efforts=(346.0, 346.0, 163.0, 50.0, 50.0, 50.0),
+    about="6-DOF collaborative arm close to the Doosan A0912 (reach 1.2 m, payload 9 kg, 31 kg).")
+
+
+def cobot(spec: CobotSpec) -> Model:
+    z2 = spec.d1
+    z3 = z2 + spec.upper_arm
     z4 = z3 + J4_ABOVE_J3
-    z5 = z3 + A0509_FOREARM
+    z5 = z3 + spec.forearm
     z6 = z5 + J6_ABOVE_J5
-    z_flange = z5 + A0509_WRIST
-    m = ARM_LINK_MASSES
+    z_flange = z5 + spec.wrist
+    m = spec.masses
     links = [
         Link("base_link", mass=m["base_link"], parts=[
             Part("mount_plate", Cylinder(0.09, 0.02), X((0, 0, 0.01)), DARK_GREY,
@@ -95,8 +123,10 @@ def cobot_a0509() -> Model:
         Link("link2", X_ML=X((0, 0, z2)), mass=m["link2"], parts=[
             Part("shoulder", Cylinder(0.078, 0.17), along_y((0, 0, 0)), ORANGE,
                  collision=Cylinder(0.074, 0.16)),
-            Part("upper_arm", Cylinder(0.058, 0.29), X((0, 0, A0509_UPPER_ARM / 2)), ORANGE,
-                 collision=Capsule(0.054, 0.22)),
+            # between the shoulder and elbow housings: 0.119 m shorter than the upper arm
+            Part("upper_arm", Cylinder(0.058, spec.upper_arm - 0.119),
+                 X((0, 0, spec.upper_arm / 2)), ORANGE,
+                 collision=Capsule(0.054, spec.upper_arm - 0.189)),
         ]),
         Link("link3", X_ML=X((0, 0, z3)), mass=m["link3"], parts=[
             Part("elbow", Cylinder(0.065, 0.15), along_y((0, 0, 0)), ORANGE,
@@ -122,26 +152,21 @@ def cobot_a0509() -> Model:
         ]),
     ]
     two_pi = 2 * math.pi
-    spec = [  # axis, limit, velocity, effort
-        ((0, 0, 1), two_pi, 3.1, 190.0),
-        ((0, 1, 0), 3.05, 3.1, 190.0),
-        ((0, 1, 0), 2.6, 3.1, 100.0),
-        ((0, 0, 1), two_pi, 3.9, 30.0),
-        ((0, 1, 0), two_pi, 3.9, 30.0),
-        ((0, 0, 1), two_pi, 3.9, 30.0),
-    ]
+    axes = ((0, 0, 1), (0, 1, 0), (0, 1, 0), (0, 0, 1), (0, 1, 0), (0, 0, 1))
+    limits = (two_pi, 3.05, 2.6, two_pi, two_pi, two_pi)
     names = [link.name for link in links]
     joints = [
         Joint(f"joint{i + 1}", "revolute", names[i], names[i + 1], axis=axis, lower=-lim,
               upper=lim, velocity=vel, effort=eff, damping=0.1)
-        for i, (axis, lim, vel, eff) in enumerate(spec)
+        for i, (axis, lim, vel, eff) in enumerate(zip(axes, limits, spec.velocities,
+                                                      spec.efforts, strict=True))
     ]
     frames = [Frame("flange", "link6", X((0, 0, z_flange - z6)))]
     return Model(
-        "cobot_a0509", links, joints, frames,
+        spec.name, links, joints, frames,
         collision_filter_groups={"arm": names},
         comment=f"""
-6-DOF collaborative arm close to the Doosan A0509 (reach 0.9 m, payload 5 kg, 21 kg).
+{spec.about}
 At q = 0 the arm points straight up (+z). Model frame = base_link frame = bottom of the base.
 Shoulder (joint2) axis at z = {z2:.4f}, elbow (joint3) at z = {z3:.4f}, wrist (joint5) at
 z = {z5:.4f}, tool flange surface (frame `flange`, +z out of the flange) at z = {z_flange:.4f}.
@@ -674,7 +699,8 @@ map_Kd apriltag_36h11_0.png
 # =============================================================================================
 
 MODELS = {
-    "arm/cobot_a0509.sdf": cobot_a0509,
+    "arm/cobot_a0509.sdf": lambda: cobot(A0509),
+    "arm/cobot_a0912.sdf": lambda: cobot(A0912),
     "grippers/parallel_gripper.sdf": wide_parallel_gripper,
     "grippers/tracing_gripper.sdf": tracing_gripper,
     "grippers/hanging_gripper.sdf": hanging_gripper,

@@ -126,11 +126,20 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     return Scene(model, state, params, gt)
 
 
-def hinge_segment(model: ClothModel, positions: np.ndarray, lifted: np.ndarray) -> np.ndarray:
-    """(2, 3) the hinge of a fold: the line through the midpoints of the mesh edges that
-    join a folded-over particle (``lifted``) to one left in place, fitted by principal
-    components in the table plane, from its first to its last midpoint along that line, at
-    their highest z."""
+def hinge_segment(model: ClothModel, positions: np.ndarray, lifted: np.ndarray,
+                  reach_m: float = 0.1) -> np.ndarray:
+    """(2, 3) the hinge of a fold, the line the folded-over cloth turns about.
+
+    Its direction and extent: the line through the midpoints of the mesh edges that join a
+    folded-over particle (``lifted``) to one left in place, fitted by principal components
+    in the table plane, from its first to its last midpoint along that line, at their
+    highest z. Its place: where the cloth surface turns over (:func:`turning_points`, the
+    mesh edges between a triangle lying face up and one lying face down, relative to the
+    rest shape), the median offset of those within ``reach_m`` of that line. An unpressed
+    fold does not keep its crease in the cloth it was laid in: settling, the bend rolls
+    into the layer beneath (by 5 cm in a T-shirt, seed 3004), and the flap unfolds about
+    the bend, not about the material line. Without turning points near it, the material
+    line."""
     d = model.distance
     cross = lifted[d.i] != lifted[d.j]
     mid = 0.5 * (positions[d.i[cross]] + positions[d.j[cross]])
@@ -139,9 +148,34 @@ def hinge_segment(model: ClothModel, positions: np.ndarray, lifted: np.ndarray) 
     c = mid[:, :2].mean(axis=0)
     _, _, vt = np.linalg.svd(mid[:, :2] - c, full_matrices=False)
     t = vt[0]
+    n = np.array([-t[1], t[0]])
     s = (mid[:, :2] - c) @ t
+    turn = turning_points(model, positions)[:, :2] - c
+    near = (np.abs(turn @ n) <= reach_m) & (turn @ t >= s.min()) & (turn @ t <= s.max())
+    if near.any():
+        c = c + float(np.median(turn[near] @ n)) * n
     z = float(mid[:, 2].max())
     return np.array([[*(c + s.min() * t), z], [*(c + s.max() * t), z]])
+
+
+def turning_points(model: ClothModel, positions: np.ndarray) -> np.ndarray:
+    """(K, 3) the midpoints of the mesh edges whose two triangles face opposite ways: one
+    with its normal's z of the same sign as in the rest shape, the other turned over."""
+    tri = model.mesh.triangles
+
+    def normal_z(x: np.ndarray) -> np.ndarray:
+        a, b, c = (x[tri[:, k]] for k in range(3))
+        return np.cross(b - a, c - a)[:, 2]
+
+    rest_z = normal_z(model.mesh.rest_positions)
+    turned = normal_z(positions) * np.where(rest_z == 0, 1.0, np.sign(rest_z)) < 0
+    e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(tri)), 3)
+    order = np.lexsort((e[:, 1], e[:, 0]))
+    e, owner = e[order], owner[order]
+    pair = np.flatnonzero(np.all(e[1:] == e[:-1], axis=1))  # an edge of two triangles
+    flips = pair[turned[owner[pair]] != turned[owner[pair + 1]]]
+    return 0.5 * (positions[e[flips, 0]] + positions[e[flips, 1]])
 
 
 def wrinkled_on_board(garment: GarmentSpec, board_z_m: float, center_xy_m: Sequence[float],

@@ -13,9 +13,9 @@ the turned layer never pulls on the fold (a straight lift and carry at 12 cm str
 20 cm flap by 3 cm and drags the layer beneath along). At the place, ``place_height_m``
 above the table, the gripper opens, rises clear of the placed layer, and draws back toward
 the arm. The pick is straight down; along the arc and at the place the tool may tilt up to
-``max_place_tilt_deg`` from vertical, which takes the place point out to about 0.85 m from
-the arm's base axis instead of 0.70 m (the place points of a mirrored fold lie beyond the
-garment's current outline). Every tool point is a Drake IK solution seeded by the one
+``max_place_tilt_deg`` from vertical, which takes the place point of the A0509 out to about
+0.85 m from the arm's base axis instead of 0.70 m (the place points of a mirrored fold lie
+beyond the garment's current outline). Every tool point is a Drake IK solution seeded by the one
 before (`systems.planning.tool_path.follow_tool_targets`).
 """
 

@@ -36,3 +36,27 @@ def test_an_episode_perceives_picks_places_and_measures_coverage(tmp_path):
     for name in ("step1_segmentation.png", "step1_clusters.png", "step1_paths.png",
                  "replay.html"):
         assert (out / name).is_file(), name
+
+
+def test_the_cloth_under_a_pick_is_the_topmost_triangle_over_it():
+    """A flap (z = 1 cm) over the layer it was folded onto (z = 0), its particles offset
+    from those beneath: at (0.45, 0.45) the nearest particle is one of the layer beneath,
+    but a gripper coming down meets the flap."""
+    import numpy as np
+
+    from diagrams.unfolding import top_triangle
+
+    g = np.array([[x, y] for y in (0.0, 0.5, 1.0) for x in (0.0, 0.5, 1.0)])
+    lower = np.column_stack([g, np.zeros(9)])  # a 3 × 3 grid: a particle at its middle
+    cells = [(r * 3 + c, r * 3 + c + 1, r * 3 + c + 4, r * 3 + c + 3)
+             for r in range(2) for c in range(2)]
+    square = np.array([[0.1, 0.1], [0.9, 0.1], [0.9, 0.9], [0.1, 0.9]])
+    upper = np.column_stack([square, np.full(4, 0.01)])
+    positions = np.vstack([lower, upper])
+    triangles = np.array([t for a, b, c, d in cells for t in ((a, b, c), (a, c, d))]
+                         + [[9, 10, 11], [9, 11, 12]])
+    pick = np.array([0.45, 0.45])
+    assert np.argmin(np.hypot(*(positions[:, :2] - pick).T)) == 4
+    assert top_triangle(positions, triangles, pick) in (8, 9)
+    assert top_triangle(positions, triangles, np.array([0.05, 0.5])) < 8
+    assert top_triangle(positions, triangles, np.array([1.5, 0.5])) is None

@@ -69,6 +69,8 @@ class Spec:
 SPECS = [
     Spec("arm/cobot_a0509.sdf", "cobot_a0509", "base_link", 21.0, 6, 6,
          ("base_link", "link1", "link2", "link3", "link4", "link5", "link6", "flange")),
+    Spec("arm/cobot_a0912.sdf", "cobot_a0912", "base_link", 31.0, 6, 6,
+         ("base_link", "link1", "link2", "link3", "link4", "link5", "link6", "flange")),
     Spec("grippers/parallel_gripper.sdf", "parallel_gripper", "mount", 1.0, 2, 2,
          ("body", "left_finger", "right_finger", "mount", "grasp_center")),
     Spec("grippers/tracing_gripper.sdf", "tracing_gripper", "mount", 0.8, 1, 1,
@@ -324,6 +326,20 @@ def test_parallel_gripper_wsg_convention(model: str):
     frame_id = plant.GetBodyFrameIdOrThrow(plant.GetBodyByName("right_finger").index())
     b = inspector.GetGeometries(frame_id, Role.kProximity)[0]
     assert inspector.CollisionFiltered(a, b)
+
+
+def test_the_longer_arm_reaches_1_2_m_with_the_same_joints():
+    station = load("cobot_a0912")
+    # q = 0: the flange 0.1555 + 0.567 + 0.509 + 0.124 m above the base.
+    np.testing.assert_allclose(station.X_WF("flange").translation(), [0, 0, 1.3555],
+                               atol=1e-9)
+    station.set_q([0, math.pi / 2, 0, 0, 0, 0])
+    np.testing.assert_allclose(station.X_WF("flange").translation(), [1.2, 0, 0.1555],
+                               atol=1e-9)
+    for name, effort in (("joint2", 346), ("joint3", 163), ("joint6", 50)):
+        actuator = station.plant.GetJointActuatorByName(name, station.instance)
+        assert actuator.effort_limit() == pytest.approx(effort)
+
 
 
 def _finger_camera(builder, plant, scene_graph):

@@ -140,3 +140,28 @@ def test_the_fold_edge_is_the_hinge_of_the_fold():
     side = np.sign(np.median(s[flap]))
     assert np.mean(side * s[flap] > -0.01) > 0.97, "the flap lies on one side of its hinge"
     assert np.mean(side * s[~flap] > -0.01) > 0.97, "and over the layer it was folded onto"
+
+
+def test_the_fold_edge_is_where_the_cloth_turns_over_not_the_material_line():
+    """A settled fold's bend need not stay in the cloth it was laid in. Labelling the first
+    5 cm of the flap (measured in the cloth) as left in place moves the material line > 3 cm
+    (half a mesh spacing less) onto the flap; the fold edge stays at the bend, within 1 cm."""
+    from scipy.spatial import cKDTree
+
+    from systems.cloth.scenes import hinge_segment
+
+    laid = lay_flat(GARMENTS["towel"], TABLE_TOP_Z, (0.0, 0.0), folds=1, seed=3)
+    (edge,) = laid.ground_truth["fold_edges_W"]
+    lifted = laid.ground_truth["layers"] > 0
+    rest = laid.model.mesh.rest_positions
+    into_flap, _ = cKDTree(rest[~lifted]).query(rest[lifted])
+    shifted = lifted.copy()
+    shifted[np.flatnonzero(lifted)[into_flap < 0.05]] = False
+    moved = hinge_segment(laid.model, laid.state.positions, shifted)
+    t = (edge[1, :2] - edge[0, :2]) / np.linalg.norm(edge[1, :2] - edge[0, :2])
+    n = np.array([-t[1], t[0]])
+    d = laid.model.distance
+    cross = shifted[d.i] != shifted[d.j]
+    material = 0.5 * (laid.state.positions[d.i[cross]] + laid.state.positions[d.j[cross]])
+    assert np.median(np.abs((material[:, :2] - edge[0, :2]) @ n)) > 0.03
+    assert np.all(np.abs((moved[:, :2] - edge[0, :2]) @ n) < 0.01)

@@ -88,11 +88,11 @@ def test_unreachable_or_degenerate_pick_and_place_gives_a_reason(setup):
 
 
 def test_a_place_beyond_the_vertical_reach_is_made_with_a_tilted_tool(setup):
-    """Straight down the arm reaches the table top to about 0.70 m from its base axis; a
-    place at 0.80 m is made with the tool tilted (≤ max_place_tilt_deg), the pick stays
-    vertical."""
+    """Straight down the unfolding arm (the A0912) reaches the table top to about 1.0 m
+    from its base axis; a place at 1.10 m is made with the tool tilted
+    (≤ max_place_tilt_deg), the pick stays vertical."""
     _model, plant, arm, tcp, table_z = setup
-    pick, place = np.array([0.55, 0.0, table_z + 0.01]), np.array([0.80, 0.0, table_z])
+    pick, place = np.array([0.75, 0.0, table_z + 0.01]), np.array([1.10, 0.0, table_z])
     upright = PlaceParams(max_place_tilt_deg=2.0)
     assert not plan_pick_place(plant, plant.CreateDefaultContext(), arm, tcp, pick, place,
                                table_z, upright).success
