@@ -78,11 +78,6 @@ class UnfoldParams:
     step_band_m: float = 0.015  # ours: width of the bands whose heights measure a border step
     # --- §3.3 pick and place ---------------------------------------------------------------
     sample_spacing_m: float = 0.005  # l of eq. 2 (the paper gives no value)
-    # ours: the pick moves this far from the highest region's contour into the region,
-    # along the unfolding direction. The contour is the flap's free edge, and a point on it
-    # lies on the layer beneath as often as on the flap. The open fingers (8 cm) still
-    # straddle the edge.
-    pick_inset_m: float = 0.015
     seed: int = 0  # ours: RANSAC and k-means seed (deterministic plans)
 
     def layer_threshold(self, plane_sigma_m: float) -> float:
@@ -99,8 +94,7 @@ class UnfoldParams:
                     "marker_max_step_m", "min_region_area_m2", "min_layer_m", "step_band_m",
                     "marker_step_fraction",
                     "noise_ring_m", "noise_gap_m",
-                    "sample_spacing_m", "pick_inset_m", "max_garment_height_m",
-                    "min_garment_area_m2")
+                    "sample_spacing_m", "max_garment_height_m", "min_garment_area_m2")
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):

@@ -16,8 +16,6 @@ shorter path (:func:`unfolding_direction`). The contour of the highest cluster i
 its largest connected part (OpenCV ``findContours``, boundary pixel centres), and the
 unfolding direction is the whole line through the centroid along the chosen path, so the
 pick may lie behind the centroid (as it does when the fold edge is one side of the region).
-Ours: the pick then moves ``pick_inset_m`` along the direction into the region, off the
-flap's free edge (:func:`pick_point`).
 """
 
 from __future__ import annotations
@@ -123,13 +121,16 @@ def unfolding_direction(paths: list[CandidatePath], tie_m: float = 1e-12,
                                     float(np.linalg.norm(paths[i].end - paths[i].start))))
 
 
-def pick_point(path: CandidatePath, region: np.ndarray, inset_px: float = 0.0
-               ) -> np.ndarray | None:
+def pick_point(path: CandidatePath, region: np.ndarray) -> np.ndarray | None:
     """Where the unfolding direction's line meets the highest region's contour, the
-    intersection furthest from the fold edge along the direction, then ``inset_px`` further
-    along the direction, into the region (ours: the contour is the flap's free edge, and a
-    point on it lies as often on the layer beneath; the inset is at most half the region's
-    chord along the line); None if it misses."""
+    intersection furthest from the fold edge along the direction; None if it misses.
+
+    On the contour, the flap's free edge, and not inside it: the gripper's open fingers
+    straddle the edge and gather it as they close. Moved 1.5 cm onto the flap, the pick
+    lies on the flap more surely, but the closing fingers then pinch the layer beneath
+    too and the turn drags the whole garment (measured, single folds: towel seed 3001,
+    coverage 0.69 instead of 1.00 after three actions; trousers seed 3000, 0.23 instead
+    of 0.66 after two)."""
     contour = outer_contour(region_part(region))
     if len(contour) < 2:
         return None
@@ -141,8 +142,7 @@ def pick_point(path: CandidatePath, region: np.ndarray, inset_px: float = 0.0
     if t.size == 0:
         return None
     # The distance to the fold edge's midpoint along d is length − t: furthest = smallest t.
-    inset = min(float(inset_px), 0.5 * float(t.max() - t.min()))
-    return path.start + (float(t.min()) + inset) * d
+    return path.start + float(t.min()) * d
 
 
 def place_point(pick: np.ndarray, fold_edge: np.ndarray) -> np.ndarray:

@@ -318,8 +318,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     heights = np.array([edge_height(H, mask, a, b, band_px) * float(np.linalg.norm(b - a))
                         for a, b in edges])
     chosen = unfolding_direction(paths, edge_heights=heights)
-    pick = None if chosen is None else pick_point(paths[chosen], region,
-                                                    params.pick_inset_m / frame.cell_m)
+    pick = None if chosen is None else pick_point(paths[chosen], region)
     info["time_pick_place_s"] = time.perf_counter() - t2
     if chosen is None or pick is None:
         why = ("every candidate path crosses another outline segment" if chosen is None

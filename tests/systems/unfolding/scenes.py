@@ -115,14 +115,6 @@ def corner_fold(noise_m: float = 0.0005, seed: int = 0) -> Scene:
     return _folded_scene(xy, a, normal, flap, outline, noise_m, seed)
 
 
-def planned_pick(scene: Scene, inset_m: float) -> np.ndarray:
-    """Where the planner should pick the flap: its tip moved ``inset_m`` along the flap's
-    median towards the fold edge (the unfolding direction, which meets the highest region's
-    contour at the tip; ``UnfoldParams.pick_inset_m``)."""
-    tip, base = scene.flap[2], scene.flap[:2].mean(axis=0)
-    return tip + inset_m * (base - tip) / np.linalg.norm(base - tip)
-
-
 def point_line_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance of (K, 2) points to the infinite line through a and b."""
     u = (b - a) / np.linalg.norm(b - a)

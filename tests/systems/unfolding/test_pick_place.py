@@ -103,16 +103,3 @@ def test_edge_height_is_the_median_along_the_edge():
     assert top == pytest.approx(0.012)
     assert left == pytest.approx(0.005)
     assert np.isnan(mut.edge_height(H, np.zeros_like(mask), H[0, :2] * 0, H[0, :2] * 0, 2.0))
-
-
-def test_the_pick_lies_inside_the_region_by_the_inset_at_most_half_its_chord():
-    D, band, polygon = _square_with_band()
-    paths = mut.candidate_paths(mut.region_centroid(band), polygon, D, 1.0)
-    path = paths[mut.unfolding_direction(paths)]
-    edge_pick = mut.pick_point(path, band)
-    d = (path.end - path.start) / np.linalg.norm(path.end - path.start)
-    np.testing.assert_allclose(mut.pick_point(path, band, inset_px=3.0), edge_pick + 3.0 * d)
-    rows = np.flatnonzero(band.any(axis=1))
-    deep = mut.pick_point(path, band, inset_px=1000.0)
-    assert rows.min() <= deep[0] <= rows.max(), "never past the region's far side"
-    assert deep[0] == pytest.approx(0.5 * (edge_pick[0] + rows.min()), abs=1.0)

@@ -44,13 +44,11 @@ def _check_unfold(scene: scenes.Scene, plan, tol_cells: float = 1.0) -> None:
     assert scenes.point_line_distance(ends, scene.fold_a, scene.fold_b).max() < tol_cells * cell
     true_len = np.linalg.norm(scene.flap[1] - scene.flap[0])
     assert np.linalg.norm(ends[1] - ends[0]) > true_len - 2 * cell
-    # The pick lies on the flap (at its tip, where the line from the flap's centroid to the
-    # fold edge's midpoint meets the flap's contour, moved pick_inset_m onto the flap), up
-    # on the upper layer.
+    # The pick lies on the flap (its tip: the line from the flap's centroid to the fold
+    # edge's midpoint meets the flap's contour there), up on the upper layer.
     pick, place = plan.pick_W[:2], plan.place_W[:2]
     assert scenes.inside(pick, scene.flap, tol=tol_cells * cell)
-    expected = scenes.planned_pick(scene, UnfoldParams().pick_inset_m)
-    assert np.linalg.norm(pick - expected) < 1.5 * cell
+    assert np.linalg.norm(pick - scene.flap[2]) < 1.5 * cell
     assert plan.pick_W[2] == pytest.approx(2 * scenes.LAYER_M, abs=0.002)
     # The place point is the pick's mirror about the true fold edge, on the table, off the
     # garment.
