@@ -25,6 +25,8 @@ import numpy as np
 
 from diagrams.unfolding import GARMENTS, episode_scenario, run_episode, summarize
 from stations.scenario import load_scenario, scenario_file
+from systems.cloth.garments import GARMENTS as CLOTH_GARMENTS
+from systems.cloth.scenes import lay_flat
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SEED0 = 3000  # trial k of a category uses seed SEED0 + k
@@ -66,12 +68,33 @@ def trials(start: int, count: int, total: int, categories: list[str], scenario_n
                   f"{record['end_reason'][:60]}", flush=True)
 
 
+def flap_share(record: dict) -> float:
+    """The share of the garment its last fold turned over (``lay_flat``'s ``flap_shares``):
+    the trial's own when it recorded one, else that of the same seed's fold lines laid out
+    again (they are drawn before the cloth settles, so this needs no simulation)."""
+    if record.get("flap_share") is not None:
+        return float(record["flap_share"])
+    scene = lay_flat(CLOTH_GARMENTS[record["garment"]], 0.0, (0.0, 0.0),
+                     folds=record["folds"], seed=record["seed"])
+    return scene.ground_truth["flap_shares"][-1]
+
+
 def summary(files: list[Path], out: Path) -> dict:
     records = [r for f in files if f.exists() for r in json.loads(f.read_text())]
+    for r in records:
+        r["flap_share"] = round(flap_share(r), 3)
+    singles = [r for r in records if r["folds"] == 1]
     figures = {
         "all": summarize(records),
-        "single_fold": summarize([r for r in records if r["folds"] == 1]),
+        "single_fold": summarize(singles),
         "double_fold": summarize([r for r in records if r["folds"] == 2]),
+        # The height map cannot tell a flap on top of a larger part from a larger flap on
+        # top of a smaller part (the overlap is two layers either way); the planner reads
+        # every overlap as the flap, so the second kind is picked in the flap's middle.
+        "single_fold_flap_not_larger": summarize(
+            [r for r in singles if r["flap_share"] <= 0.5]),
+        "single_fold_flap_larger": summarize(
+            [r for r in singles if r["flap_share"] > 0.5]),
         "by_category": {c: summarize([r for r in records if r.get("category") == c])
                         for c in GARMENTS if any(r.get("category") == c for r in records)},
         "paper": {"pick_place_stage_success": 0.703, "trials": 100},

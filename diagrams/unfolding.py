@@ -202,14 +202,22 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
     def positions() -> np.ndarray:
         return station.GetOutputPort("cloth.positions").Eval(station_context).reshape(-1, 3)
 
+    def pinched() -> int:  # particles the gripper holds (simulation truth)
+        held = station.GetOutputPort("cloth.attached").Eval(station_context)
+        return sum(len(v) for v in held.values())
+
     initial = positions().copy() if scored else None
     limit = scenario.simulation_duration
     coverages: list[float] = []
     seen = 0
     status: UnfoldStatus = sequencer.GetOutputPort("status").Eval(seq_context)
+    held: list[int] = []  # per executed action, the most particles the pinch held
     while status.mode != "done" and context.get_time() < limit:
         clock.advance_to(min(limit, context.get_time() + POLL_S))
         status = sequencer.GetOutputPort("status").Eval(seq_context)
+        if scored and status.mode == "execute" and status.actions:
+            held += [0] * (status.actions - len(held))
+            held[status.actions - 1] = max(held[status.actions - 1], pinched())
         if len(status.steps) > seen:  # a perception: the cloth as the planner saw it
             if scored:
                 coverages += [coverage(model, positions())] * (len(status.steps) - seen)
@@ -217,9 +225,10 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
     if scored and (not coverages or (status.steps and status.steps[-1].executed)):
         coverages.append(coverage(model, positions()))  # after the last action
     steps: tuple[UnfoldStep, ...] = status.steps
-    stages = None
+    stages = flap_share = None
     if scored:
         truth = station.GetSubsystemByName("cloth").scene_truth
+        flap_share = truth["flap_shares"][-1] if truth.get("flap_shares") else None
         stages = (score_stages(steps[0].plan, initial, model.mesh.triangles, truth) if steps
                   else {"segmentation": False, "clustering": False, "pick_place": False})
     if out_dir is not None:
@@ -236,6 +245,8 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
         "planner_stages": {k: bool(getattr(steps[0].plan, k)) if steps else False
                            for k in ("segmentation", "clustering", "pick_place")},
         "coverage": [round(c, 4) for c in coverages] if scored else None,
+        "flap_share": None if flap_share is None else round(flap_share, 3),
+        "pinched_per_action": held if scored else None,
         "actions": status.actions,
         "unfolded": bool(status.reason.startswith("already unfolded")),
         "end_reason": status.reason or f"time limit {limit} s",
@@ -298,6 +309,8 @@ def summarize(records: list[dict]) -> dict:
         "unfolded": round(sum(r["unfolded"] for r in records) / n, 4) if n else None,
         "mean_actions": mean([r["actions"] for r in records]),
         "mean_planning_time_s": mean([t for r in records for t in r["planning_time_s"]]),
+        "empty_grasp_rate": mean([float(k == 0) for r in records
+                                  for k in r.get("pinched_per_action") or []]),
     }
 
 

@@ -86,8 +86,9 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     the ground truth describes the settled cloth that a camera will see.
 
     Ground truth: ``fold_edges_W`` (list of (2, 3) segments along each fold's hinge:
-    :func:`hinge_segment`), ``layers`` (N,) how many times each particle was folded over,
-    ``yaw_rad``.
+    :func:`hinge_segment`), ``flap_shares`` (per fold, the share of the garment's particles
+    it turned over: above 0.5 the flap is larger than the cloth it folds onto and overhangs
+    it), ``layers`` (N,) how many times each particle was folded over, ``yaw_rad``.
     """
     if folds not in (0, 1, 2):
         raise ValueError(f"folds must be 0, 1 or 2, got {folds!r}")
@@ -122,6 +123,7 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
         state = replace(state, step_count=0, time_s=0.0)
     fold_edges = [hinge_segment(model, state.positions, lifted) for lifted in lifted_by_fold]
     gt = {"garment": garment.name, "folds": folds, "fold_edges_W": fold_edges,
+          "flap_shares": [float(lifted.mean()) for lifted in lifted_by_fold],
           "layers": layers, "yaw_rad": yaw, "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt)
 

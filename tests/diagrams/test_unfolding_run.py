@@ -33,6 +33,10 @@ def test_an_episode_perceives_picks_places_and_measures_coverage(tmp_path):
     before, after = metrics["coverage"][:2]
     assert 0.35 < before < 0.65, "folded once near its middle"
     assert after > before + 0.03, metrics["coverage"]
+    # The first action spread the towel, so its pinch held cloth; one count per action.
+    assert len(episode["pinched_per_action"]) == metrics["actions"]
+    assert episode["pinched_per_action"][0] > 0
+    assert 0.3 < episode["flap_share"] < 0.7, "folded near its middle"
     for name in ("step1_segmentation.png", "step1_clusters.png", "step1_paths.png",
                  "replay.html"):
         assert (out / name).is_file(), name
@@ -60,3 +64,17 @@ def test_the_cloth_under_a_pick_is_the_topmost_triangle_over_it():
     assert top_triangle(positions, triangles, pick) in (8, 9)
     assert top_triangle(positions, triangles, np.array([0.05, 0.5])) < 8
     assert top_triangle(positions, triangles, np.array([1.5, 0.5])) is None
+
+
+def test_the_summary_counts_empty_grasps_over_all_actions():
+    from diagrams.unfolding import summarize
+
+    def record(pinched, coverage):
+        return {"stages": {"segmentation": True, "clustering": True, "pick_place": True},
+                "coverage": coverage, "unfolded": False, "actions": len(pinched),
+                "planning_time_s": [1.0], "pinched_per_action": pinched}
+
+    summary = summarize([record([0, 3, 0], [0.5, 0.5, 0.7, 0.7]), record([2], [0.6, 0.9]),
+                         {**record([], [0.4]), "pinched_per_action": None}])
+    assert summary["empty_grasp_rate"] == 0.5  # 2 of the 4 actions held nothing
+    assert summary["coverage_after_1"] == 0.7  # (0.5 + 0.9) / 2

@@ -18,6 +18,10 @@ def test_lay_flat_with_folds(folds):
     gt = scene.ground_truth
     assert len(gt["fold_edges_W"]) == folds
     assert gt["layers"].max() == folds
+    assert len(gt["flap_shares"]) == folds
+    if folds == 1:  # the share of the towel the fold turned over
+        assert gt["flap_shares"][0] == pytest.approx(np.mean(gt["layers"] == 1))
+    assert all(0.3 < share < 0.7 for share in gt["flap_shares"])  # folds near the middle
     x = scene.state.positions
     t = scene.model.thickness
     assert np.all(x[:, 2] >= TABLE_TOP_Z + 0.5 * t - 1e-12)
