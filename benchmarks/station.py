@@ -2,7 +2,8 @@
 
 For each bundled scenario file's ``default`` scenario: the wall time to build the station,
 and the real-time factor of stepping it 2 s with every arm holding its default pose (a) with
-its cameras rendering at 10 Hz and (b) with no cameras. Prints a table and writes
+every camera image evaluated at 10 Hz (the cameras render on demand, so this is what a
+consumer sampling at 10 Hz costs) and (b) with no cameras. Prints a table and writes
 ``benchmarks/results/station.json``.
 
     .venv/bin/python benchmarks/station.py [--duration 2.0]
@@ -22,15 +23,13 @@ from stations.scenario import load_scenario, scenario_file
 from stations.station import hold_default_commands, make_station
 
 TASKS = ("washer_loading", "ironing", "unfolding", "bin_picking", "contour_tracing")
+FRAME_RATE_HZ = 10.0
 RESULTS = Path(__file__).resolve().parent / "results" / "station.json"
 
 
 def measure(task: str, duration_s: float, cameras: bool) -> dict:
     scenario = load_scenario(filename=scenario_file(task), scenario_name="default")
-    if cameras:
-        for camera in scenario.cameras.values():
-            camera.fps = 10.0
-    else:
+    if not cameras:
         scenario.cameras, scenario.depth_noise = {}, {}
     start = time.perf_counter()
     station = make_station(scenario)
@@ -38,8 +37,15 @@ def measure(task: str, duration_s: float, cameras: bool) -> dict:
     simulator = Simulator(station)
     hold_default_commands(station, simulator.get_mutable_context())
     simulator.Initialize()
+    context = station.GetMyContextFromRoot(simulator.get_context())
+    images = [station.GetOutputPort(f"{name}.{signal}") for name in scenario.cameras
+              for signal in ("rgb_image", "depth_image", "label_image")
+              if station.HasOutputPort(f"{name}.{signal}")]
     start = time.perf_counter()
-    simulator.AdvanceTo(duration_s)
+    for k in range(1, round(duration_s * FRAME_RATE_HZ) + 1):
+        simulator.AdvanceTo(k / FRAME_RATE_HZ)
+        for port in images:
+            port.Eval(context)
     wall_s = time.perf_counter() - start
     return {"build_time_s": build_s, "real_time_factor": duration_s / wall_s,
             "cameras": len(scenario.cameras)}

@@ -246,7 +246,7 @@ class _Station:
         if (config.X_PB.base_frame or "world") not in ("world", "WorldModelInstance::world"):
             raise ValueError(f"{CAMERA} must be fixed to the world (X_PB.base_frame: world)")
         self.renderer_name = config.renderer_name
-        self.sensor = self.diagram.GetSubsystemByName(f"rgbd_sensor_{CAMERA}").sensor()
+        self.sensor = self.diagram.GetSubsystemByName(f"rgbd_sensor_{CAMERA}")
         self.intrinsics = CameraIntrinsics.from_camera_info(camera_info(config))
         self.noise = depth_noise_params(scenario.depth_noise.get(CAMERA))
         ids = colliders_from_scene_graph(self.scene_graph.model_inspector())

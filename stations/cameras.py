@@ -3,7 +3,16 @@
 Drake's ``ApplyCameraConfig`` publishes images over LCM only; a station needs them as ports
 (and needs the depth to pass through a noise model first), so the sensor is built here from
 the same ``CameraConfig``: ``CameraConfig.MakeCameras()`` for the intrinsics and clipping,
-``RgbdSensorDiscrete`` at the config's ``fps``, Drake's VTK render engine (headless).
+Drake's ``RgbdSensor`` and its VTK render engine (headless).
+
+The sensor renders on demand: an image is drawn when a consumer evaluates the port, and is
+cached until the scene's poses change. The perception systems sample their inputs in their
+own periodic events (the depth averager at the camera's ``fps``, the inspectors at their
+update ticks, a task state machine when it perceives), so a frame is rendered only when one
+is used. ``RgbdSensorDiscrete`` would render every camera at its ``fps`` whether or not any
+system looks; in washer loading that was more than half an episode's wall time. The config's ``fps``
+is still the real camera's frame rate: the hardware side publishes at it and the systems
+that stream images sample at it.
 
 Exported per camera ``{name}``: ``{name}.rgb_image`` (RGBA8U), ``{name}.depth_image``
 (32F metres, NaN = no return when noise is on), ``{name}.label_image`` (16I) — each only if
@@ -15,7 +24,7 @@ from __future__ import annotations
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.sensors import CameraConfig, CameraInfo, RgbdSensor, RgbdSensorDiscrete
+from pydrake.systems.sensors import CameraConfig, CameraInfo, RgbdSensor
 
 from stations.depth_noise import DepthNoiseParams, DepthNoiseSystem
 
@@ -48,7 +57,7 @@ def add_camera(
     scene_graph: SceneGraph,
     noise: DepthNoiseParams | None,
     seed: int,
-) -> RgbdSensorDiscrete:
+) -> RgbdSensor:
     """Adds one camera and exports its ports; ``noise`` None means ideal depth."""
     if not scene_graph.HasRenderer(config.renderer_name):
         scene_graph.AddRenderer(config.renderer_name, MakeRenderEngineVtk(RenderEngineVtkParams()))
@@ -57,17 +66,14 @@ def add_camera(
     parent = frame_by_scoped_name(plant, config.X_PB.base_frame or "")
     body_id = plant.GetBodyFrameIdOrThrow(parent.body().index())
     X_BodyB = parent.GetFixedPoseInBodyFrame() @ X_PB
-    sensor = RgbdSensor(body_id, X_BodyB, color, depth)
-    discrete = builder.AddNamedSystem(
-        f"rgbd_sensor_{config.name}",
-        RgbdSensorDiscrete(sensor, period=1.0 / config.fps, render_label_image=config.label),
-    )
-    builder.Connect(scene_graph.get_query_output_port(), discrete.query_object_input_port())
+    sensor = builder.AddNamedSystem(f"rgbd_sensor_{config.name}",
+                                    RgbdSensor(body_id, X_BodyB, color, depth))
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
     name = config.name
     if config.rgb:
-        builder.ExportOutput(discrete.color_image_output_port(), f"{name}.rgb_image")
+        builder.ExportOutput(sensor.color_image_output_port(), f"{name}.rgb_image")
     if config.depth:
-        depth_port = discrete.depth_image_32F_output_port()
+        depth_port = sensor.depth_image_32F_output_port()
         if noise is not None and noise.enabled:
             info = color.core().intrinsics()
             noisy = builder.AddNamedSystem(
@@ -81,6 +87,6 @@ def add_camera(
             depth_port = noisy.get_output_port()
         builder.ExportOutput(depth_port, f"{name}.depth_image")
     if config.label:
-        builder.ExportOutput(discrete.label_image_output_port(), f"{name}.label_image")
-    builder.ExportOutput(discrete.body_pose_in_world_output_port(), f"{name}.body_pose_in_world")
-    return discrete
+        builder.ExportOutput(sensor.label_image_output_port(), f"{name}.label_image")
+    builder.ExportOutput(sensor.body_pose_in_world_output_port(), f"{name}.body_pose_in_world")
+    return sensor

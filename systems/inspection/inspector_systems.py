@@ -12,7 +12,7 @@ by a periodic unrestricted update (every ``update_period_s``, by default the web
   can raise it again to re-take the reference);
 * if it is not connected, once: at the first tick at or after ``reference_time_s`` (the
   station's first frames, before anything has moved);
-* an all-black image (a discrete camera that has not rendered yet) is never latched.
+* an all-black image (a camera that has not delivered a frame yet) is never latched.
 
 A reference can also be given at construction (``reference_image=``, e.g. a stored capture on
 hardware); the update then only replaces it on request. The report output is computed
@@ -113,7 +113,7 @@ class _ReferenceInspector(LeafSystem):
         if not wanted:
             return EventStatus.DidNothing()
         rgb = self._image(context)
-        if not rgb.any():  # the discrete camera has not rendered yet
+        if not rgb.any():  # no frame from the camera yet
             return EventStatus.DidNothing()
         rgb = rgb.copy()
         rgb.setflags(write=False)
