@@ -95,7 +95,7 @@ class IroningTaskParams:
     max_iterations: int = 4  # N: strokes at most
     wrinkleness_epsilon: float = 0.001  # ε: "sufficiently close to 0 to be negligible"
     update_period_s: float = 0.05  # the supervisor's period
-    fresh_frame_s: float = 0.25  # after parking, wait this long for a new camera frame
+    fresh_frame_s: float = 0.25  # after parking, wait this long (a frame taken at rest)
     # "wild": iron the planner's path (§4.1); "straight": the naive baseline of the
     # benchmark, one straight stroke along the board's long axis through the garment's
     # centre (ARCHITECTURE §11), whatever the wrinkles.
