@@ -7,13 +7,16 @@ the inspectors took their empty references) whenever it looks:
 
 * ``locate_drum`` — at ``start_s``, read the drum inspector once: the tag gives the drum
   axis (`systems.planning.load_plan.DrumAxis`); no tag → ``done`` with the reason;
-* ``pick`` — read the grasp selector's ranked candidates; an empty basket → ``done``; else
+* ``pick`` — read the grasp selector's ranked candidates; none → ``done``, with the reason
+  ``basket empty`` only when the selector saw no cloth (``flat``: nothing rises above the
+  basket floor; ``no_cluster``: no garment-coloured region) and ``no grasp found`` when it
+  saw cloth but no grasp on it (``no_wrinkle``, ``no_collar``, no depth); else
   plan the load of the best candidate that has a collision-free plan (up to
   ``max_candidates``) and ``execute`` it; each load starts an **attempt**;
 * ``execute`` — follow the plan (pick, carry over the basket, pre-entry, entry, push,
   release, retreat, back to the inspection pose);
 * ``wait`` — hold still until the queued mode is due: ``start_s`` at the start, ``settle_s``
-  after every plan (the cloth settles, the webcams render);
+  after every plan (the cloth settles before the cameras look);
 * ``inspect_drum`` — an item partly outside: the attempt is ``partial`` (if nothing was
   recorded yet) and, while the attempt has corrections left, a **drum correction** is planned
   (`LoadPlanner.plan_pull_in`: reach in through the door towards the reported item, grasp it
@@ -36,11 +39,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
-from systems.grasp.types import GraspResult, grasp_rotation
+from systems.grasp.types import STATUS_FLAT, STATUS_NO_CLUSTER, GraspResult, grasp_rotation
 from systems.inspection.types import STATUS_OK, DrumReport, FloorReport
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.load_plan import DrumAxis, LoadParams, LoadPlanner
 from systems.planning.pick_plan import PickParams
+
+# The grasp selector's empty results that say no cloth is left (the others saw cloth).
+NOTHING_IN_BASKET = (STATUS_FLAT, STATUS_NO_CLUSTER)
 
 OUTCOMES = ("complete", "partial", "fell")
 
@@ -260,7 +266,8 @@ class LoadingSequencer(LeafSystem):
         status = replace(status, selection_time_s=(*status.selection_time_s, selection_s))
         task = replace(task, status=status)
         if result.is_empty:
-            return self._done(task, f"basket empty: {result.status}: {result.reason}")
+            what = "basket empty" if result.status in NOTHING_IN_BASKET else "no grasp found"
+            return self._done(task, f"{what}: {result.status}: {result.reason}")
         start = time.perf_counter()
         q = self._q(context)
         reasons = []

@@ -102,6 +102,14 @@ def test_an_empty_basket_ends_the_task(world):
     assert status.drum is not None  # the drum was located from the (fixed) tag report
 
 
+def test_cloth_without_a_grasp_ends_the_task_without_calling_the_basket_empty(world):
+    no_curve = GraspResult.empty("entropy", "no_wrinkle", "high-entropy areas, but no curve")
+    _seq, _c, status, modes = _run(world, no_curve, _drum_report(world),
+                                   FloorReport(STATUS_OK, ""), 1.0)
+    assert status.mode == "done" and status.reason.startswith("no grasp found: no_wrinkle")
+    assert "execute" not in modes and status.attempts == ()
+
+
 def test_clean_inspections_make_complete_attempts_until_the_limit(world):
     seq, c, status, modes = _run(world, _grasps(world), _drum_report(world),
                                  FloorReport(STATUS_OK, ""), 120.0)
