@@ -20,6 +20,8 @@ STATUS_FLAT = "flat"  # nothing rises above the reference plane (flat garment, e
 STATUS_NO_WRINKLE = "no_wrinkle"  # high-entropy areas, but no wrinkle curve
 STATUS_NO_CLUSTER = "no_cluster"  # MGAC found no garment cluster (of the minimum area)
 STATUS_NO_COLLAR = "no_collar"  # the collar detector found no collar window (with depth)
+# The empty results that say no cloth is there at all (the others saw cloth, but no grasp).
+NO_CLOTH_STATUSES = (STATUS_FLAT, STATUS_NO_CLUSTER)
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,6 +125,12 @@ class GraspResult:
     @property
     def is_empty(self) -> bool:
         return len(self.candidates) == 0
+
+    @property
+    def saw_no_cloth(self) -> bool:
+        """Empty because there is no cloth to grasp (``flat``, ``no_cluster``), rather than
+        because the cloth seen offered no grasp."""
+        return self.is_empty and self.status in NO_CLOTH_STATUSES
 
     @property
     def best(self) -> GraspCandidate | None:

@@ -39,14 +39,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
-from systems.grasp.types import STATUS_FLAT, STATUS_NO_CLUSTER, GraspResult, grasp_rotation
+from systems.grasp.types import GraspResult, grasp_rotation
 from systems.inspection.types import STATUS_OK, DrumReport, FloorReport
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.load_plan import DrumAxis, LoadParams, LoadPlanner
 from systems.planning.pick_plan import PickParams
-
-# The grasp selector's empty results that say no cloth is left (the others saw cloth).
-NOTHING_IN_BASKET = (STATUS_FLAT, STATUS_NO_CLUSTER)
 
 OUTCOMES = ("complete", "partial", "fell")
 
@@ -266,7 +263,7 @@ class LoadingSequencer(LeafSystem):
         status = replace(status, selection_time_s=(*status.selection_time_s, selection_s))
         task = replace(task, status=status)
         if result.is_empty:
-            what = "basket empty" if result.status in NOTHING_IN_BASKET else "no grasp found"
+            what = "basket empty" if result.saw_no_cloth else "no grasp found"
             return self._done(task, f"{what}: {result.status}: {result.reason}")
         start = time.perf_counter()
         q = self._q(context)
