@@ -38,11 +38,13 @@ from diagrams.hardware_mode import (
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
-from stations.cameras import camera_info
+from stations.cameras import camera_info, camera_pose_in_world
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
+from systems.camera import CameraIntrinsics
 from systems.grasp import GraspSelector
 from systems.grasp.types import METHODS, GraspResult
+from systems.inspection.projection import bounding_box_px
 from systems.planning.pick_plan import PickParams
 from systems.planning.pick_sequencer import PickSequencer, PickStatus
 
@@ -113,6 +115,33 @@ def basket_pick_params(scenario: Scenario) -> PickParams:
     return replace(params, clearance_z_m=float(rim[2]) + 0.10,
                    min_tcp_z_m=float(floor.translation()[2]) + FINGER_CLEARANCE_M
                    + params.tcp_above_fingertips_m)
+
+
+def basket_image_roi(plant, scenario: Scenario, camera: str) -> tuple[int, int, int, int]:
+    """MGAC's basket region (washer paper §2.1) in ``camera``'s image: the rectangle
+    ``(row0, row1, col0, col1)`` around the basket's rim opening (``rim_inner_min`` …
+    ``rim_inner_max``) projected with the camera's mounting, in the planning ``plant``'s
+    default context. The camera sees the inside of the basket through that opening, so the
+    rectangle holds every pixel on it.
+
+    Raises:
+        ValueError: no camera of that name, or the rim is not in the camera's view.
+    """
+    if camera not in scenario.cameras:
+        raise ValueError(f"no camera named '{camera}' in the scenario")
+    context = plant.CreateDefaultContext()
+    basket = plant.GetModelInstanceByName("basket")
+    X_WL = plant.GetFrameByName("rim_inner_min", basket).CalcPoseInWorld(context)
+    hi_L = X_WL.inverse() @ plant.GetFrameByName("rim_inner_max", basket).CalcPoseInWorld(
+        context).translation()
+    corners_W = np.array([X_WL @ np.array([x, y, 0.0]) for x in (0.0, hi_L[0])
+                          for y in (0.0, hi_L[1])])
+    config = scenario.cameras[camera]
+    roi = bounding_box_px(CameraIntrinsics.from_camera_info(camera_info(config)),
+                          camera_pose_in_world(plant, context, config), corners_W)
+    if roi is None:
+        raise ValueError(f"the basket's rim is not in the view of camera '{camera}'")
+    return roi
 
 
 def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None = None,

@@ -25,7 +25,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from stations.cameras import camera_info, frame_by_scoped_name
+from stations.cameras import camera_info, camera_pose_in_world
 from stations.scenario import GarmentConfig, Scenario, load_scenario, scenario_file
 from stations.station import hold_default_commands, make_station, station_plant
 from systems.camera import CameraIntrinsics
@@ -142,8 +142,7 @@ def washer_floor_roi(plant, scenario: Scenario) -> NDArray[np.bool_]:
     floor_z = plant.GetFrameByName("floor", plant.GetModelInstanceByName(
         "floor")).CalcPoseInWorld(context).translation()[2]
     config = scenario.cameras[FLOOR_CAMERA]
-    X_WC = frame_by_scoped_name(plant, config.X_PB.base_frame or "").CalcPoseInWorld(
-        context) @ config.X_PB.GetDeterministicValue()
+    X_WC = camera_pose_in_world(plant, context, config)
     k = CameraIntrinsics.from_camera_info(camera_info(config))
     return floor_roi(k, X_WC, floor_in_front_of_washer(X_WO, floor_z_m=floor_z))
 

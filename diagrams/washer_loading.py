@@ -30,7 +30,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from tqdm import tqdm
 
 from diagrams.arm_commands import connect_arm_commander
-from diagrams.bin_picking import basket_pick_params, draw_grasps
+from diagrams.bin_picking import basket_image_roi, basket_pick_params, draw_grasps
 from diagrams.camera_pictures import write_camera_pictures
 from diagrams.hardware_mode import (
     HardwareMode,
@@ -46,7 +46,7 @@ from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
 from systems.grasp import GraspSelector
-from systems.grasp.types import METHODS, GraspResult
+from systems.grasp.types import CHAIN_SEPARATOR, COLLAR_METHOD, METHODS, GraspResult
 from systems.inspection import DrumGeometry, DrumInspector, FloorInspector
 from systems.planning.load_plan import LoadPlanner
 from systems.planning.loading_sequencer import OUTCOMES, LoadingParams, LoadingSequencer
@@ -55,7 +55,7 @@ from systems.planning.pick_plan import PickParams
 BASKET_CAMERA, DRUM_CAMERA, FLOOR_CAMERA = "overhead_camera", "drum_camera", "floor_camera"
 GARMENT_POOL = ("towel", "hand_towel", "t_shirt", "polo", "skirt")
 MAX_GARMENTS = 8
-DEFAULT_METHOD = "entropy"
+DEFAULT_METHOD = "entropy+mgac"  # MGAC (the washer paper's) where entropy finds no wrinkle
 GRIP_FORCE_LIMIT_N = 40.0
 FINGER_CLEARANCE_M = 0.008  # fingertips stay this far above the floor they grasp from
 POLL_S = 0.25
@@ -153,8 +153,10 @@ def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
             raise ValueError(f"washer-loading needs a camera named '{cam}' in the scenario")
     builder = DiagramBuilder()
     station = add_task_station(builder, scenario, meshcat, hardware)
+    planning = make_planning_model(scenario)
     selector = builder.AddNamedSystem("grasp_selector", GraspSelector(
-        camera_info(scenario.cameras[BASKET_CAMERA]), method))
+        camera_info(scenario.cameras[BASKET_CAMERA]), method,
+        roi=basket_image_roi(planning.plant(), scenario, BASKET_CAMERA)))
     for port in ("rgb_image", "depth_image"):
         builder.Connect(station.GetOutputPort(f"{BASKET_CAMERA}.{port}"),
                         selector.GetInputPort(port))
@@ -164,13 +166,13 @@ def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
         camera_info(scenario.cameras[DRUM_CAMERA])))
     floor = builder.AddNamedSystem("floor_inspector", FloorInspector(
         camera_info(scenario.cameras[FLOOR_CAMERA]),
-        roi=washer_floor_roi(make_planning_model(scenario).plant(), scenario)))
+        roi=washer_floor_roi(planning.plant(), scenario)))
     for inspector, cam in ((drum, DRUM_CAMERA), (floor, FLOOR_CAMERA)):
         builder.Connect(station.GetOutputPort(f"{cam}.rgb_image"),
                         inspector.GetInputPort("rgb_image"))
         builder.Connect(station.GetOutputPort(f"{cam}.body_pose_in_world"),
                         inspector.GetInputPort("X_WC"))
-    planner = LoadPlanner(make_planning_model(scenario))
+    planner = LoadPlanner(planning)
     q_inspect = planner.plant.GetPositions(planner.plant.CreateDefaultContext(), planner.arm)
     sequencer = builder.AddNamedSystem("loading_sequencer", LoadingSequencer(
         planner, q_inspect, loading_params(scenario)))
@@ -335,8 +337,10 @@ def summarize(episodes: list[dict]) -> dict:
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run washer-loading [--garments G] [--episodes K] [--seed N] [--method M]``."""
     method = options.option("method") or DEFAULT_METHOD
-    if method not in METHODS:
-        raise ValueError(f"--method {method!r}: washer-loading takes one of {', '.join(METHODS)}")
+    if method == COLLAR_METHOD or not all(
+            m in METHODS for m in method.split(CHAIN_SEPARATOR)):
+        raise ValueError(f"--method {method!r}: washer-loading takes one of {', '.join(METHODS)} "
+                         f"or a fallback chain of them such as {DEFAULT_METHOD!r}")
     options.one_episode_on_hardware()
     meshcat = make_meshcat(camera_W=(-0.9, -1.3, 1.9), target_W=(0.35, 0.2, 0.5))
     if options.meshcat:

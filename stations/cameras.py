@@ -22,6 +22,7 @@ the config enables it — and ``{name}.body_pose_in_world`` (X_WB of the camera 
 from __future__ import annotations
 
 from pydrake.geometry import MakeRenderEngineVtk, RenderEngineVtkParams, SceneGraph
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import CameraConfig, CameraInfo, RgbdSensor
@@ -42,6 +43,13 @@ def frame_by_scoped_name(plant: MultibodyPlant, scoped_name: str):
     if not plant.HasFrameNamed(frame, instance):
         raise ValueError(f"frame '{scoped_name}': model '{model}' has no frame '{frame}'")
     return plant.GetFrameByName(frame, instance)
+
+
+def camera_pose_in_world(plant: MultibodyPlant, context, config: CameraConfig) -> RigidTransform:
+    """X_WC of a camera config's sensor in the plant ``context`` (its mounting frame's pose
+    composed with ``X_PB``), e.g. to project model geometry into its images."""
+    return frame_by_scoped_name(plant, config.X_PB.base_frame or "").CalcPoseInWorld(
+        context) @ config.X_PB.GetDeterministicValue()
 
 
 def camera_info(config: CameraConfig) -> CameraInfo:

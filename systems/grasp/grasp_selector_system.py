@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,25 +24,24 @@ from systems.grasp.entropy_method import EntropyGraspParams, select_grasps_entro
 from systems.grasp.mgac import MgacParams, select_grasps_mgac
 from systems.grasp.types import (
     COLLAR_METHOD,
-    SELECTOR_METHODS,
     STATUS_EMPTY_INPUT,
     GraspMaps,
     GraspResult,
+    first_grasps,
+    parse_method_chain,
 )
 from systems.grasp.wrinkledness import WrinklednessParams, select_grasps_wrinkledness
 
 Params = EntropyGraspParams | MgacParams | WrinklednessParams
-_DEFAULT_PARAMS: dict[str, Callable[[], Params]] = {
-    "entropy": EntropyGraspParams,
-    "mgac": MgacParams,
-    "wrinkledness": WrinklednessParams,
+# Each image method's parameter type; its default instance holds the paper's values.
+_PARAM_TYPES: dict[str, type[Params]] = {
+    "entropy": EntropyGraspParams, "mgac": MgacParams, "wrinkledness": WrinklednessParams,
 }
-_PARAM_TYPES = {"entropy": EntropyGraspParams, "mgac": MgacParams,
-                "wrinkledness": WrinklednessParams}
 
 
 class GraspSelector(LeafSystem):
-    """Ranks grasp poses on a camera's images with one of the grasp-selection methods.
+    """Ranks grasp poses on a camera's images with one of the grasp-selection methods, or
+    with a fallback chain of them ("entropy+mgac").
 
     .. pydrake_system::
 
@@ -93,9 +92,14 @@ class GraspSelector(LeafSystem):
             camera_info: the depth (and registered colour) camera's intrinsics.
             method: "entropy" (point-cloud paper), "mgac" (washer-loading paper),
                 "wrinkledness" (Ramisa 2012 §II-D) or "collar" (Ramisa 2012 whole: the
-                collar detector, ``systems.grasp.collar_method``).
+                collar detector, ``systems.grasp.collar_method``); or a fallback chain of
+                the first three joined by "+", e.g. "entropy+mgac": each next method runs
+                only when the one before saw cloth but found no grasp on it
+                (:func:`systems.grasp.types.first_grasps`).
             params: the method's parameter dataclass (default: the paper's values; for
-                "collar" a ``systems.collar.DetectionParams`` replacing the model's own).
+                "collar" a ``systems.collar.DetectionParams`` replacing the model's own);
+                for a chain, a mapping from method name to its parameters (the methods
+                left out keep their defaults).
             X_WC: the camera pose used while the ``X_WC`` port is unconnected.
             roi: MGAC's basket region ``(row0, row1, col0, col1)`` in the image.
             collar_model_path: "collar" only: the detector's model file (``laundry train
@@ -107,8 +111,7 @@ class GraspSelector(LeafSystem):
                 model trained for another focal length.
         """
         super().__init__()
-        if method not in SELECTOR_METHODS:
-            raise ValueError(f"method must be one of {SELECTOR_METHODS}, got {method!r}")
+        chain = parse_method_chain(method)
         self._intrinsics = (
             camera_info if isinstance(camera_info, CameraIntrinsics)
             else CameraIntrinsics.from_camera_info(camera_info)
@@ -119,12 +122,8 @@ class GraspSelector(LeafSystem):
         if method == COLLAR_METHOD:
             self._detector = _collar_detector(collar_model_path, params, self._intrinsics)
             params = self._detector.model.params.detection
-        params = params if params is not None else _DEFAULT_PARAMS[method]()
-        if method != COLLAR_METHOD and not isinstance(params, _PARAM_TYPES[method]):
-            raise ValueError(
-                f"params for method {method!r} must be {_PARAM_TYPES[method].__name__}, got "
-                f"{type(params).__name__}"
-            )
+        self._chain_params = _chain_params(chain, params) if method != COLLAR_METHOD \
+            else {COLLAR_METHOD: params}
         if roi is not None:
             r0, r1, c0, c1 = roi
             k = self._intrinsics
@@ -133,7 +132,7 @@ class GraspSelector(LeafSystem):
         if X_WC is not None and not isinstance(X_WC, RigidTransform):
             raise ValueError(f"X_WC must be a RigidTransform, got {type(X_WC).__name__}")
         self._method = method
-        self._params = params
+        self._chain = chain
         self._default_X_WC = X_WC
         self._roi = roi
         w, h = self._intrinsics.width, self._intrinsics.height
@@ -144,8 +143,9 @@ class GraspSelector(LeafSystem):
             "depth_image", AbstractValue.Make(ImageDepth32F(w, h))
         )
         self._pose = self.DeclareAbstractInputPort("X_WC", AbstractValue.Make(RigidTransform()))
-        reads = [self._depth, self._pose] + ([self._rgb] if method in ("mgac", "collar") else [])
-        empty = GraspResult.empty(method, STATUS_EMPTY_INPUT, "not computed")
+        reads = [self._depth, self._pose] + (
+            [self._rgb] if {"mgac", COLLAR_METHOD} & set(chain) else [])
+        empty = GraspResult.empty(chain[0], STATUS_EMPTY_INPUT, "not computed")
         self._cache = self.DeclareCacheEntry(
             description="grasp selection",
             value_producer=ValueProducer(
@@ -171,6 +171,7 @@ class GraspSelector(LeafSystem):
 
     @property
     def method(self) -> str:
+        """The method as given: one name, or a chain such as "entropy+mgac"."""
         return self._method
 
     @property
@@ -190,24 +191,23 @@ class GraspSelector(LeafSystem):
         return self._default_X_WC
 
     def _calc_result(self, context: Context, value: AbstractValue) -> None:
+        value.set_value(first_grasps(self._chain, lambda m: self._select(m, context)))
+
+    def _select(self, method: str, context: Context) -> GraspResult:
+        """One method's result on the current images."""
         k = self._intrinsics
         depth = self._depth.Eval(context).data[:, :, 0]
         X_WC = self._X_WC(context)
-        if self._method == "entropy":
-            result = select_grasps_entropy(
-                depth_to_points(depth, k), X_WC=X_WC, params=self._params
-            )
-        elif self._method == "mgac":
+        params = self._chain_params[method]
+        if method == "entropy":
+            return select_grasps_entropy(depth_to_points(depth, k), X_WC=X_WC, params=params)
+        if method == "mgac":
             rgb = self._rgb.Eval(context).data[:, :, :3]
-            result = select_grasps_mgac(
-                rgb, depth, k, X_WC=X_WC, roi=self._roi, params=self._params
-            )
-        elif self._method == COLLAR_METHOD:
+            return select_grasps_mgac(rgb, depth, k, X_WC=X_WC, roi=self._roi, params=params)
+        if method == COLLAR_METHOD:
             rgb = self._rgb.Eval(context).data[:, :, :3]
-            result = select_grasps_collar(self._detector, rgb, depth, k, X_WC=X_WC)
-        else:
-            result = select_grasps_wrinkledness(depth, k, X_WC=X_WC, params=self._params)
-        value.set_value(result)
+            return select_grasps_collar(self._detector, rgb, depth, k, X_WC=X_WC)
+        return select_grasps_wrinkledness(depth, k, X_WC=X_WC, params=params)
 
     def _maps(self, context: Context) -> GraspMaps | None:
         result: GraspResult = self._cache.Eval(context)
@@ -240,6 +240,36 @@ class GraspSelector(LeafSystem):
     def _calc_labels(self, context: Context, value: AbstractValue) -> None:
         maps = self._maps(context)
         value.get_mutable_value().mutable_data[:, :, 0] = 0 if maps is None else maps.labels
+
+
+def _chain_params(chain: tuple[str, ...], params: object | None) -> dict[str, Params]:
+    """Each chained method's parameters: ``params`` itself for one method, a mapping by name
+    for a chain; the defaults for the methods not given.
+
+    Raises:
+        ValueError: parameters of another method, or a mapping naming methods not in the chain.
+    """
+    if len(chain) == 1:
+        given = {} if params is None else {chain[0]: params}
+    elif params is None:
+        given = {}
+    elif isinstance(params, Mapping):
+        given = dict(params)
+        if set(given) - set(chain):
+            raise ValueError(f"params name methods {sorted(set(given) - set(chain))} that "
+                             f"are not in the chain {'+'.join(chain)!r}")
+    else:
+        raise ValueError(f"params for the chain {'+'.join(chain)!r} must be a mapping from "
+                         f"method name to parameters, got {type(params).__name__}")
+    out: dict[str, Params] = {}
+    for m in chain:
+        p = given.get(m)
+        p = _PARAM_TYPES[m]() if p is None else p
+        if not isinstance(p, _PARAM_TYPES[m]):
+            raise ValueError(f"params for method {m!r} must be {_PARAM_TYPES[m].__name__}, "
+                             f"got {type(p).__name__}")
+        out[m] = p
+    return out
 
 
 def _collar_detector(path: str | Path | None, params: object | None,

@@ -3,7 +3,8 @@ and the diagnostic maps that go with it."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,8 +21,11 @@ STATUS_FLAT = "flat"  # nothing rises above the reference plane (flat garment, e
 STATUS_NO_WRINKLE = "no_wrinkle"  # high-entropy areas, but no wrinkle curve
 STATUS_NO_CLUSTER = "no_cluster"  # MGAC found no garment cluster (of the minimum area)
 STATUS_NO_COLLAR = "no_collar"  # the collar detector found no collar window (with depth)
-# The empty results that say no cloth is there at all (the others saw cloth, but no grasp).
+# The empty results that say no cloth is there at all.
 NO_CLOTH_STATUSES = (STATUS_FLAT, STATUS_NO_CLUSTER)
+# The empty results that saw cloth but no grasp on it: where a fallback method may find one.
+CLOTH_WITHOUT_GRASP_STATUSES = (STATUS_NO_WRINKLE, STATUS_NO_COLLAR)
+CHAIN_SEPARATOR = "+"  # "entropy+mgac": MGAC where the entropy method saw cloth, no grasp
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,6 +137,12 @@ class GraspResult:
         return self.is_empty and self.status in NO_CLOTH_STATUSES
 
     @property
+    def saw_cloth_without_grasp(self) -> bool:
+        """Empty although cloth was seen (``no_wrinkle``, ``no_collar``): another method may
+        still find a grasp on it."""
+        return self.is_empty and self.status in CLOTH_WITHOUT_GRASP_STATUSES
+
+    @property
     def best(self) -> GraspCandidate | None:
         return self.candidates[0] if self.candidates else None
 
@@ -176,3 +186,53 @@ def grasp_rotation(x_axis: NDArray[np.float64], up: NDArray[np.float64]) -> NDAr
     z = -up
     y = np.cross(z, x)
     return np.column_stack([x, y, z])
+
+
+def parse_method_chain(method: str) -> tuple[str, ...]:
+    """The methods of ``method``: one of :data:`SELECTOR_METHODS`, or a fallback chain of
+    :data:`METHODS` joined by ``+`` (``"entropy+mgac"``), each at most once.
+
+    Raises:
+        ValueError: an unknown or repeated method, an empty part, or "collar" in a chain.
+    """
+    if not isinstance(method, str):
+        raise ValueError(f"method must be a string, got {type(method).__name__}")
+    if method in SELECTOR_METHODS:
+        return (method,)
+    parts = tuple(method.split(CHAIN_SEPARATOR))
+    bad = [p for p in parts if p not in METHODS]
+    if len(parts) < 2 or bad or len(set(parts)) != len(parts):
+        raise ValueError(
+            f"method must be one of {SELECTOR_METHODS} or a chain of distinct methods of "
+            f"{METHODS} joined by '{CHAIN_SEPARATOR}' (e.g. 'entropy+mgac'), got {method!r}"
+        )
+    return parts
+
+
+def first_grasps(chain: tuple[str, ...], select: Callable[[str], GraspResult]) -> GraspResult:
+    """The result of the first method in ``chain`` that found grasps, ``select(method)``
+    giving each method's result; a method runs only when every one before it saw cloth but
+    found no grasp on it (:attr:`GraspResult.saw_cloth_without_grasp`).
+
+    A chain that ends without grasps returns the first result that saw cloth, its reason
+    followed by each later method's ("entropy: …; mgac: …"), so that cloth seen by one
+    method is never reported as no cloth because a later one missed it; its ``timings_s``
+    hold every step, the later methods' keys prefixed with their name ("mgac/total").
+    """
+    results: list[GraspResult] = []
+    for method in chain:
+        result = select(method)
+        results.append(result)
+        if not result.saw_cloth_without_grasp:
+            break
+    last = results[-1]
+    if len(results) == 1:
+        return last
+    timings = dict(results[0].timings_s)
+    for r in results[1:]:
+        timings.update({f"{r.method}/{k}": v for k, v in r.timings_s.items()})
+    timings["total"] = sum(r.timings_s.get("total", 0.0) for r in results)
+    if not last.is_empty:
+        return replace(last, timings_s=timings)
+    reason = "; ".join(f"{r.method}: {r.reason}" for r in results)
+    return replace(results[0], reason=reason, timings_s=timings)

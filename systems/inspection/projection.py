@@ -88,3 +88,27 @@ def plane_homography(k: CameraIntrinsics, X_CP: RigidTransform, px_per_m: float,
                   [0.0, 0.0, 1.0]])  # rectified (col, row, 1) -> (y, z, 1) on the plane
     M = np.column_stack([R[:, 1], R[:, 2], t])  # (y, z, 1) -> point in C
     return camera_matrix(k) @ M @ A
+
+
+def bounding_box_px(k: CameraIntrinsics, X_WC: RigidTransform, p_W
+                    ) -> tuple[int, int, int, int] | None:
+    """The image rectangle ``(row0, row1, col0, col1)`` (half-open, clipped to the image)
+    that holds the projections of world points ``p_W`` (N × 3), e.g. a box's corners; None
+    when a point is behind the camera or the rectangle misses the image.
+
+    Raises:
+        ValueError: ``p_W`` is not a non-empty N × 3 array of finite points.
+    """
+    p = np.asarray(p_W, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.isfinite(p).all():
+        raise ValueError(f"p_W must be N × 3 finite points (N ≥ 1), got shape {p.shape}")
+    p_C = X_WC.inverse().multiply(p.T).T
+    if (p_C[:, 2] <= 1e-9).any():
+        return None
+    rc = project(k, p_C)
+    r0, c0 = np.maximum(np.floor(rc.min(axis=0)).astype(int), 0)
+    r1 = min(int(np.ceil(rc[:, 0].max())) + 1, k.height)
+    c1 = min(int(np.ceil(rc[:, 1].max())) + 1, k.width)
+    if r0 >= r1 or c0 >= c1:
+        return None
+    return int(r0), r1, int(c0), c1

@@ -4,15 +4,22 @@ episode with 2 garments that leaves the basket empty."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import cv2
 import numpy as np
 import pytest
 
+from diagrams.bin_picking import basket_image_roi
 from diagrams.cli import main
 from diagrams.replay import screenshot_replay
-from diagrams.washer_loading import Washer
+from diagrams.washer_loading import BASKET_CAMERA, Washer
+from stations.cameras import camera_info
+from stations.planning_model import make_planning_model
 from stations.scenario import load_scenario, scenario_file
+from stations.station import hold_default_commands, make_station
+from systems.camera import CameraIntrinsics
+from systems.grasp.cloud import depth_to_points
 
 METRIC_KEYS = {"task", "seed", "sim_time_s", "wall_time_s", "real_time_factor", "garments",
                "attempts", "complete", "partial", "fell", "recoveries", "garments_left",
@@ -106,3 +113,39 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
     assert "--method 'nope'" in capsys.readouterr().err
     assert main(["run", "washer-loading", "--garments", "9", "--out", str(tmp_path)]) == 2
     assert "--garments 9" in capsys.readouterr().err
+    assert main(["run", "washer-loading", "--method", "entropy+collar", "--out",
+                 str(tmp_path)]) == 2
+    assert "--method 'entropy+collar'" in capsys.readouterr().err
+
+
+def test_the_basket_roi_holds_the_basket_interior_seen_by_the_overhead_camera():
+    """MGAC's region (the fallback of the default method) against the rendered depth: the
+    pixels that see the inside of the basket (floor and walls below the rim) lie in it, and
+    it is not much larger."""
+    scenario = replace(load_scenario(filename=scenario_file("washer_loading"),
+                                     scenario_name="ideal_depth"), garments=[])
+    station = make_station(scenario)
+    context = station.CreateDefaultContext()
+    hold_default_commands(station, context)
+    depth = station.GetOutputPort(f"{BASKET_CAMERA}.depth_image").Eval(context).data[:, :, 0]
+    X_WC = station.GetOutputPort(f"{BASKET_CAMERA}.body_pose_in_world").Eval(context)
+    k = CameraIntrinsics.from_camera_info(camera_info(scenario.cameras[BASKET_CAMERA]))
+    plant = make_planning_model(scenario).plant()
+    roi = basket_image_roi(plant, scenario, BASKET_CAMERA)
+    basket = plant.GetModelInstanceByName("basket")
+    plant_context = plant.CreateDefaultContext()
+    X_LW = plant.GetFrameByName("rim_inner_min", basket).CalcPoseInWorld(plant_context).inverse()
+    hi_L = X_LW @ plant.GetFrameByName("rim_inner_max", basket).CalcPoseInWorld(
+        plant_context).translation()
+    p_C = depth_to_points(depth, k).reshape(-1, 3)
+    p_L = (X_LW @ X_WC).multiply(np.nan_to_num(p_C, nan=1e3).T).T
+    inside = ((p_L[:, 0] > -0.005) & (p_L[:, 0] < hi_L[0] + 0.005) & (p_L[:, 1] > -0.005)
+              & (p_L[:, 1] < hi_L[1] + 0.005) & (p_L[:, 2] < -0.005) & (p_L[:, 2] > -0.35))
+    rows, cols = np.divmod(np.flatnonzero(inside), k.width)
+    assert len(rows) > 5000, "the camera sees the basket's inside"
+    r0, r1, c0, c1 = roi
+    assert (rows >= r0).all() and (rows < r1).all() and (cols >= c0).all() and (cols < c1).all()
+    seen = (rows.max() - rows.min() + 1) * (cols.max() - cols.min() + 1)
+    assert (r1 - r0) * (c1 - c0) < 1.15 * seen
+    with pytest.raises(ValueError, match="no camera named 'nope'"):
+        basket_image_roi(plant, scenario, "nope")

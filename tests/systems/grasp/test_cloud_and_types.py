@@ -102,3 +102,50 @@ def test_maps_upsampling():
     up = m.upsampled((5, 3))
     assert up.score.shape == (5, 3) and np.isnan(up.score[4]).all()
     assert up.score[1, 1] == 0 and up.score[2, 2] == 3
+
+
+def test_method_chains_parse_and_refuse_bad_names():
+    assert types.parse_method_chain("entropy") == ("entropy",)
+    assert types.parse_method_chain("collar") == ("collar",)
+    assert types.parse_method_chain("entropy+mgac") == ("entropy", "mgac")
+    for bad in ("entropy+", "entropy+entropy", "entropy+collar", "random", "mgac+random"):
+        with pytest.raises(ValueError, match="method"):
+            types.parse_method_chain(bad)
+
+
+def _candidate(method):
+    return types.GraspCandidate(np.zeros(3), np.eye(3), 1.0, method)
+
+
+def _chain(results):
+    """first_grasps over fixed per-method results, recording which methods ran."""
+    ran = []
+
+    def select(method):
+        ran.append(method)
+        return results[method]
+
+    return types.first_grasps(tuple(results), select), ran
+
+
+def test_a_chain_falls_back_only_where_cloth_was_seen_without_a_grasp():
+    no_wrinkle = types.GraspResult.empty("entropy", types.STATUS_NO_WRINKLE, "no curve",
+                                         timings_s={"total": 0.5})
+    flat = types.GraspResult.empty("entropy", types.STATUS_FLAT, "flat", timings_s={"total": 0.1})
+    mgac_ok = types.GraspResult((_candidate("mgac"),), "mgac", timings_s={"total": 2.0})
+    mgac_none = types.GraspResult.empty("mgac", types.STATUS_NO_CLUSTER, "no cluster",
+                                        timings_s={"total": 2.0})
+    entropy_ok = types.GraspResult((_candidate("entropy"),), "entropy")
+    # Cloth without a wrinkle: MGAC's grasps, with both methods' times.
+    result, ran = _chain({"entropy": no_wrinkle, "mgac": mgac_ok})
+    assert ran == ["entropy", "mgac"] and result.best.method == "mgac"
+    assert result.timings_s["total"] == pytest.approx(2.5) and "mgac/total" in result.timings_s
+    # No cloth, or a grasp already: the chain stops there.
+    for first in (flat, entropy_ok):
+        result, ran = _chain({"entropy": first, "mgac": mgac_ok})
+        assert ran == ["entropy"] and result is first
+    # Both without a grasp: cloth was seen, so the result must not say "no cloth".
+    result, ran = _chain({"entropy": no_wrinkle, "mgac": mgac_none})
+    assert ran == ["entropy", "mgac"] and result.is_empty
+    assert not result.saw_no_cloth and result.status == types.STATUS_NO_WRINKLE
+    assert result.reason == "entropy: no curve; mgac: no cluster"

@@ -11,6 +11,7 @@ from systems.grasp import grasp_selector_system as mut
 from systems.grasp.entropy_method import EntropyGraspParams
 from systems.grasp.mgac import MgacParams
 from systems.grasp.types import STATUS_FLAT, STATUS_OK, GraspResult
+from systems.grasp.wrinkles import CurveParams
 from tests.systems.grasp import scenes
 from tests.systems.grasp.test_mgac import BLOBS, basket_image
 
@@ -111,6 +112,37 @@ def test_mgac_method_and_default_pose():
     labels = dut.GetOutputPort("labels").Eval(context).data[:, :, 0]
     assert labels[masks[0]].max() > 0 and labels[masks[1]].max() > 0
     assert np.isclose(result.candidates[0].position_m[2], D - depth[masks[0]][0])
+
+
+def test_a_chain_grasps_with_mgac_where_entropy_sees_cloth_without_a_wrinkle(bin_depth):
+    rgb, depth, masks = basket_image(BLOBS)
+    rows, cols = np.mgrid[0:K.height, 0:K.width]
+    for (r, c), (a, b), _ in BLOBS:  # domes up to 6 cm high: above the depth threshold
+        depth -= 0.06 * np.sqrt(np.clip(1 - ((rows - r) / a) ** 2 - ((cols - c) / b) ** 2,
+                                        0, None))
+    # Wrinkle curves need more points than the scene has: cloth, but no wrinkle.
+    no_curves = EntropyGraspParams(curve=CurveParams(min_curve_points=100_000))
+    dut = mut.GraspSelector(camera_info(), "entropy+mgac", {"entropy": no_curves})
+    context = dut.CreateDefaultContext()
+    fix_inputs(dut, context, depth, rgb)
+    result = dut.GetOutputPort("grasp_candidates").Eval(context)
+    assert result.status == STATUS_OK and {c.method for c in result.candidates} == {"mgac"}
+    assert "mgac/total" in result.timings_s and "curves" in result.timings_s
+    labels = dut.GetOutputPort("labels").Eval(context).data[:, :, 0]
+    assert labels[masks[0]].max() > 0  # MGAC's clusters in the diagnostic images
+    # Where entropy finds a wrinkle, MGAC does not run.
+    dut = mut.GraspSelector(camera_info(), "entropy+mgac")
+    context = dut.CreateDefaultContext()
+    fix_inputs(dut, context, bin_depth, rgb)
+    result = dut.GetOutputPort("grasp_candidates").Eval(context)
+    assert result.candidates[0].method == "entropy"
+    assert not any(k.startswith("mgac/") for k in result.timings_s)
+    with pytest.raises(ValueError, match="mapping"):
+        mut.GraspSelector(camera_info(), "entropy+mgac", MgacParams())
+    with pytest.raises(ValueError, match="not in the chain"):
+        mut.GraspSelector(camera_info(), "entropy+mgac", {"wrinkledness": None})
+    with pytest.raises(ValueError, match="MgacParams"):
+        mut.GraspSelector(camera_info(), "entropy+mgac", {"mgac": no_curves})
 
 
 def test_wrinkledness_method(bin_depth):
