@@ -92,12 +92,14 @@ def _rounded(value: float | None, digits: int) -> float | None:
     return None if value is None else round(value, digits)
 
 
-def episode_garments(seed: int, count: int | None = None) -> list[GarmentConfig]:
-    """The garments of an episode: ``count`` (default 1–5, drawn) kinds from the pool."""
+def episode_garments(seed: int, count: int | None = None, max_count: int = MAX_GARMENTS
+                     ) -> list[GarmentConfig]:
+    """The garments of an episode: ``count`` (default 1 to ``max_count``, drawn) kinds drawn
+    from the pool with ``seed``, dropped into the basket."""
     rng = np.random.default_rng(seed)
-    n = int(rng.integers(1, MAX_GARMENTS + 1)) if count is None else count
-    if not 1 <= n <= MAX_GARMENTS:
-        raise ValueError(f"--garments {n}: the basket takes 1 to {MAX_GARMENTS} garments")
+    n = int(rng.integers(1, max_count + 1)) if count is None else count
+    if not 1 <= n <= max_count:
+        raise ValueError(f"--garments {n}: the basket takes 1 to {max_count} garments")
     return [GarmentConfig(kind=str(k), placement="basket")
             for k in rng.choice(GARMENT_POOL, size=n, replace=True)]
 

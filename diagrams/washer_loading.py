@@ -4,10 +4,10 @@
 station (drum_camera) → DrumInspector ─────────────┼→ LoadingSequencer → station (arm, gripper)
 station (floor_camera) → FloorInspector ───────────┘``
 
-Each episode drops ``--garments G`` garments (drawn from ``GARMENT_POOL`` with the episode's
-seed) into the basket; the sequencer loads them one by one — pick, carry over the basket,
-pre-entry on the drum axis from the tag, entry, push, release, retreat — inspects the drum
-and the floor after each load and corrects (`systems.planning.loading_sequencer`).
+Each episode drops ``--garments G`` garments (drawn from bin picking's ``GARMENT_POOL`` with
+the episode's seed) into the basket; the sequencer loads them one by one — pick, carry over
+the basket, pre-entry on the drum axis from the tag, entry, push, release, retreat — inspects
+the drum and the floor after each load and corrects (`systems.planning.loading_sequencer`).
 
 **Scoring** (from the simulation's ground truth, never seen by the algorithms): at the end,
 each garment is *in the drum* (every particle inside the drum's cylinder, or resting on the
@@ -31,6 +31,7 @@ from tqdm import tqdm
 
 from diagrams.arm_commands import connect_arm_commander
 from diagrams.bin_picking import basket_image_roi, basket_pick_params, draw_grasps
+from diagrams.bin_picking import episode_garments as basket_garments
 from diagrams.camera_pictures import write_camera_pictures
 from diagrams.hardware_mode import (
     HardwareMode,
@@ -53,7 +54,6 @@ from systems.planning.loading_sequencer import OUTCOMES, LoadingParams, LoadingS
 from systems.planning.pick_plan import PickParams
 
 BASKET_CAMERA, DRUM_CAMERA, FLOOR_CAMERA = "overhead_camera", "drum_camera", "floor_camera"
-GARMENT_POOL = ("towel", "hand_towel", "t_shirt", "polo", "skirt")
 MAX_GARMENTS = 8
 DEFAULT_METHOD = "entropy+mgac"  # MGAC (the washer paper's) where entropy finds no wrinkle
 GRIP_FORCE_LIMIT_N = 40.0
@@ -64,12 +64,8 @@ DOOR_TOLERANCE_M = 0.02  # cloth this far in front of the door plane, within the
 
 
 def episode_garments(seed: int, count: int) -> list[GarmentConfig]:
-    """``count`` garment kinds drawn from the pool with ``seed``."""
-    if not 1 <= count <= MAX_GARMENTS:
-        raise ValueError(f"--garments {count}: the basket takes 1 to {MAX_GARMENTS} garments")
-    rng = np.random.default_rng(seed)
-    return [GarmentConfig(kind=str(k), placement="basket")
-            for k in rng.choice(GARMENT_POOL, size=count, replace=True)]
+    """``count`` garment kinds drawn from the pool with ``seed`` (at most 8)."""
+    return basket_garments(seed, count, max_count=MAX_GARMENTS)
 
 
 def loading_params(scenario: Scenario) -> LoadingParams:
