@@ -5,9 +5,10 @@
   ``--garments`` garments each (drawn from the pool with the episode's seed), run until the
   basket is empty or the time bound; each episode's metrics are appended to the JSON as it
   finishes, so a long run can be split (``--start``, ``--episodes``) and resumed.
-* ``summary``: merges them, with the inspector accuracy on labelled renders that
-  ``benchmarks/washer_inspection.py`` wrote, into ``benchmarks/results/washer.json``, and
-  prints the figures:
+* ``summary``: merges them (files in name order; a seed run again at a later commit, in a
+  file whose tag sorts later, replaces its earlier record), with the inspector accuracy on
+  labelled renders that ``benchmarks/washer_inspection.py`` wrote, into
+  ``benchmarks/results/washer.json``, and prints the figures:
   first-attempt complete / partial / fell rates (aim ≥ 80 % complete), the share of episodes
   with every garment in the drum (aim 100 %), inspector accuracy (aim ≥ 98 %), and the
   episodes' real-time factor (aim ≥ 1 on one core).
@@ -75,7 +76,14 @@ def figures_of(records: list[dict]) -> dict:
 def summary(episode_files: list[Path], inspection_file: Path, out: Path) -> dict:
     """The figures of the largest baskets measured (the paper's experiment has 8 garments),
     with every basket size under ``by_garments``."""
-    records = [r for f in episode_files if f.exists() for r in json.loads(f.read_text())]
+    latest: dict[tuple[int, int], dict] = {}  # a seed measured again replaces its record
+    for f in episode_files:
+        for r in json.loads(f.read_text()) if f.exists() else []:
+            if (r["seed"], r["garments"]) in latest:
+                print(f"seed {r['seed']} × {r['garments']} garments: the record of {f.name} "
+                      "replaces the earlier one")
+            latest[(r["seed"], r["garments"])] = r
+    records = list(latest.values())
     sizes = sorted({r["garments"] for r in records})
     main_size = sizes[-1] if sizes else None
     figures = {

@@ -93,6 +93,17 @@ class _ReferenceInspector(LeafSystem):
         """The latched reference image (H × W × 3 RGB, read-only) or None."""
         return context.get_abstract_state(self._ref_index).get_value().rgb
 
+    def set_reference(self, context: Context, image) -> None:
+        """Latches ``image`` (H × W × 3/4 uint8, e.g. a stored capture of the empty scene)
+        as the reference in ``context``, as if taken now.
+
+        Raises:
+            ValueError: an image of another shape or dtype than the camera's.
+        """
+        rgb = as_rgb(image, "reference image", self._k).copy()
+        rgb.setflags(write=False)
+        context.get_mutable_abstract_state(self._ref_index).set_value(_Reference(rgb))
+
     def _image(self, context: Context):
         return as_rgb(self._rgb.Eval(context).data, "rgb_image", self._k)
 

@@ -85,10 +85,14 @@ class LoadParams:
     sweep_tilt_deg: float = 25.0  # ... the approach tilted down by this much
     release_s: float = 1.0
     close_s: float = 0.8
-    pull_entry_m: float = 0.02  # the drum correction reaches in past the door plane, ...
-    pull_depth_m: float = 0.08  # ... grasps this far inside ...
-    pull_radius_m: float = 0.07  # ... this far off the axis towards the item ...
-    pull_tilt_deg: float = 30.0  # ... with the approach tilted towards it
+    # the tuck-in correction approaches tilted down by a (deg) until the fingertips are g (m)
+    # off the face: each (a, g) is tried in turn until one plans (near the door seal a
+    # steep approach brings the pads' lower edges too close)
+    tuck_approaches: tuple[tuple[float, float], ...] = ((45.0, 0.016), (30.0, 0.016),
+                                                       (45.0, 0.024))
+    tuck_standoff_m: float = 0.10  # from this far out along the approach
+    tuck_back_off_m: float = 0.05  # after the release the open fingers back off this far
+    tcp_above_fingertips_m: float = 0.02  # the TCP sits this far behind the fingertips
     open_width_m: float = 0.10
     closed_width_m: float = 0.0
     carry_height_m: float = 0.05  # the carry runs this far above the pick's clearance ...
@@ -102,10 +106,10 @@ class LoadParams:
     transit: TransitParams = field(default_factory=lambda: TransitParams(clearance_m=0.01))
 
 
-# Phase names of a load, in order (the pick's phases come first); a drum correction's are
-# to_drum, entry, reach, close, pull, release, retreat, to_home.
+# Phase names of a load, in order (the pick's phases come first), and of a drum correction.
 LOAD_PHASES = ("to_grasp", "approach", "descend", "close", "lift", "to_drum", "entry",
                "push", "release", "sweep", "retreat", "to_home")
+TUCK_PHASES = ("to_drum", "approach", "close", "tuck", "release", "retreat", "to_home")
 
 
 class LoadPlanner:
@@ -220,47 +224,71 @@ class LoadPlanner:
             plan = step
         return self._retreat_home_and_check(plan, params, q_end)
 
-    def plan_pull_in(self, q_start: np.ndarray, p_item_W: np.ndarray, drum: DrumAxis,
+    def plan_tuck_in(self, q_start: np.ndarray, p_item_W: np.ndarray, drum: DrumAxis,
                      params: LoadParams | None = None, q_end: np.ndarray | None = None
                      ) -> ArmPlanResult:
-        """The drum correction (§2.2, Fig. 9) for an item seen on the door ring at
-        ``p_item_W``: from ``q_start``, carry to the pre-entry point, reach in through the
-        door towards the item — the approach tilted ``pull_tilt_deg`` towards it, the
-        fingers open and closing along the ring's tangent — and grasp the cloth just inside
-        the opening, where the item crosses the lip; pull it deep into the drum (the load's
-        push point), release, retreat the same way, back to ``q_end``."""
+        """The drum correction (§2.2: "move the robot to a grasping point and put the
+        partially-out item back into the drum") for an item seen outside the door at
+        ``p_item_W`` (the drum inspector's grasp point on the washer's front face): from
+        ``q_start``, carry to the pre-entry point; to ``tuck_standoff_m`` before the item
+        and on towards the face, tilted down, until the fingertips are just off it
+        (``tuck_approaches``), the fingers closing horizontally across the folds of the
+        cloth that hangs there; close; up in front of the face to the pre-entry point and in along
+        the axis to the push point, drawing the hanging part up over the lip; release;
+        straight back out along the axis, and back to ``q_end``."""
         params = params if params is not None else LoadParams()
         q_end = q_start if q_end is None else q_end
+        reasons = []
+        for tilt_deg, gap_m in params.tuck_approaches:
+            result = self._plan_tuck_in(q_start, np.asarray(p_item_W, float), drum, params,
+                                        q_end, np.radians(tilt_deg), gap_m)
+            if result.success:
+                return result
+            reasons.append(f"tilted {tilt_deg:g}°, {gap_m * 1000:g} mm off: {result.reason}")
+        return ArmPlanResult(None, "; ".join(reasons))
+
+    def _plan_tuck_in(self, q_start: np.ndarray, p_item: np.ndarray, drum: DrumAxis,
+                      params: LoadParams, q_end: np.ndarray, tilt: float, gap_m: float
+                      ) -> ArmPlanResult:
         into = -drum.axis_out_W
-        radial = np.asarray(p_item_W, float) - drum.p_WO
-        radial -= (radial @ into) * into
-        u = radial / np.linalg.norm(radial) if np.linalg.norm(radial) > 1e-6 \
-            else np.array([0.0, 0.0, -1.0])
-        tilt = np.radians(params.pull_tilt_deg)
-        approach = np.cos(tilt) * into + np.sin(tilt) * u
-        closing = np.cross(u, into)
-        p_door = drum.p_WO + params.pull_entry_m * into
-        p_grasp = drum.p_WO + params.pull_depth_m * into + params.pull_radius_m * u
-        p_pull = drum.point(params.push_m, params.sweep_down_m)
+        out = drum.axis_out_W
+        up = np.array([0.0, 0.0, 1.0])
+        approach = np.cos(tilt) * into - np.sin(tilt) * up
+        closing = np.cross(up, into)  # horizontal, along the face: across the vertical
+        closing /= np.linalg.norm(closing)  # folds of cloth hanging down it
+        p_tips = p_item - ((p_item - drum.p_WO) @ out - gap_m) * out
+        p_touch = p_tips - params.tcp_above_fingertips_m * approach
+        p_stand = p_touch - params.tuck_standoff_m * approach
         w_open, w_closed = params.open_width_m, params.closed_width_m
         carry = self._carry_targets(q_start, drum.p_WO[2] + params.carry_above_drum_m, drum,
                                     params, w_open)
-        R_pre_x = carry[-1].closing_W
+        # the closing axis's sign that needs the least roll (the gripper is symmetric under a
+        # half turn about its approach)
+        closing = closing if closing @ carry[-1].closing_W >= 0 else -closing
+        R_carry = RotationMatrix(np.column_stack(
+            [carry[-1].closing_W, np.cross(into, carry[-1].closing_W), into]))
+        R_tuck = RotationMatrix(np.column_stack([closing, np.cross(approach, closing),
+                                                 approach]))
+        R_in = RotationMatrix(np.column_stack([closing, np.cross(into, closing), into]))
         step = params.cartesian_step_m
-        targets = [ToolTarget("entry", p, into, R_pre_x, w_open)
-                   for p in line_points(carry[-1].p_WT, p_door, step)]
-        # turn from the entry pose to the grasp pose on the way (the closing axis's sign
-        # that needs the least roll: the gripper is symmetric under a half turn)
-        closing = closing if closing @ R_pre_x >= 0 else -closing
-        R_entry = RotationMatrix(np.column_stack([R_pre_x, np.cross(into, R_pre_x), into]))
-        R_grasp = RotationMatrix(np.column_stack([closing, np.cross(approach, closing),
-                                                  approach]))
-        targets += pose_path_targets("reach", [p_door, p_grasp], R_entry, R_grasp, w_open,
-                                     step_m=step)
+        p_pre = carry[-1].p_WT
+        targets = pose_path_targets("approach", [p_pre, p_stand], R_carry, R_tuck, w_open,
+                                    step_m=step)
+        targets += [ToolTarget("approach", p, approach, closing, w_open)
+                    for p in line_points(p_stand, p_touch, step)]
         targets.append(ToolTarget("close", None, width_m=w_closed, dwell_s=params.close_s))
-        targets += [ToolTarget("pull", p, approach, closing, w_closed)
-                    for p in line_points(p_grasp, p_pull, step)]
+        p_push = drum.point(params.push_m, -params.push_up_m)
+        targets += pose_path_targets("tuck", [p_touch, p_pre, p_push], R_tuck, R_in,
+                                     w_closed, step_m=step)
         targets.append(ToolTarget("release", None, width_m=w_open, dwell_s=params.release_s))
+        # back off the released cloth, close the fingers (they then catch nothing) and
+        # straight back out along the axis: retracing the tuck would drag the cloth out again
+        p_off = p_push + params.tuck_back_off_m * out
+        targets += [ToolTarget("retreat", p, into, closing, w_open)
+                    for p in line_points(p_push, p_off, step)]
+        targets.append(ToolTarget("retreat", None, width_m=w_closed, dwell_s=params.close_s))
+        targets += [ToolTarget("retreat", p, into, closing, w_closed)
+                    for p in line_points(p_off, drum.point(params.pre_entry_m), step)]
         self.plant.SetPositions(self.context, self.full(q_start))
         reached = follow_tool_targets(self.plant, self.context, self._arm, self.tcp, carry,
                                       params.carry_speeds, initial_width_m=w_open,
@@ -271,14 +299,18 @@ class LoadPlanner:
                             params.insertion_clearance_m)
         if isinstance(plan, str):
             return ArmPlanResult(None, plan)
-        return self._retreat_home_and_check(plan, params, q_end)
+        return self._home_and_check(plan, params, q_end)
 
     # -- pieces ------------------------------------------------------------------------------
 
     def _retreat_home_and_check(self, plan: ArmPlan, params: LoadParams, q_end: np.ndarray
                                 ) -> ArmPlanResult:
         """The retreat, the transit to ``q_end``, and the edge-by-edge check of the whole."""
-        plan = self._retreat(plan, params)
+        return self._home_and_check(self._retreat(plan, params), params, q_end)
+
+    def _home_and_check(self, plan: ArmPlan, params: LoadParams, q_end: np.ndarray
+                        ) -> ArmPlanResult:
+        """The transit to ``q_end`` and the edge-by-edge check of the whole."""
         home = self._transit("to_home", plan.q_knots[-1], q_end, params, params.open_width_m)
         if isinstance(home, str):
             return ArmPlanResult(None, home)

@@ -19,9 +19,9 @@ the inspectors took their empty references) whenever it looks:
   after every plan (the cloth settles before the cameras look);
 * ``inspect_drum`` — an item partly outside: the attempt is ``partial`` (if nothing was
   recorded yet) and, while the attempt has corrections left, a **drum correction** is planned
-  (`LoadPlanner.plan_pull_in`: reach in through the door towards the reported item, grasp it
-  where it crosses the lip, pull it deep into the drum) and executed, then the drum is
-  inspected again; otherwise ``inspect_floor``;
+  (`LoadPlanner.plan_tuck_in`: grasp the cloth hanging down the washer's face at the
+  reported point, lift it to the opening and tuck it deep into the drum) and executed, then
+  the drum is inspected again; otherwise ``inspect_floor``;
 * ``inspect_floor`` — an item on the floor: the attempt is ``fell`` (if nothing was recorded
   yet) and, with corrections left, a **floor correction** (grasp it from the floor and load
   it) is executed, then the drum is inspected again; a clean floor closes the attempt
@@ -303,7 +303,7 @@ class LoadingSequencer(LeafSystem):
             return None
         p = np.asarray(p_WG, dtype=float)
         if kind == "drum":
-            planned = self._planner.plan_pull_in(self._q(context), p, status.drum,
+            planned = self._planner.plan_tuck_in(self._q(context), p, status.drum,
                                                  self._params.load, self._q_inspect)
         else:
             # the approach leans outwards, away from the arm's base (a vertical forearm at

@@ -57,6 +57,20 @@ def test_capture_reference_latches_on_request_only():
     assert report.status == STATUS_TAG_NOT_FOUND and not report.item_outside
 
 
+def test_a_stored_reference_set_in_the_context_is_used_and_kept():
+    dut = DrumInspector(K, X_WC=X_WC_FRONT, reference_time_s=0.0)
+    simulator = Simulator(dut)
+    context = simulator.get_mutable_context()
+    empty, loaded = washer_image(), washer_image(patch=PATCH)
+    dut.set_reference(context, empty)
+    dut.GetInputPort("rgb_image").FixValue(context, _rgba(loaded))
+    simulator.AdvanceTo(0.25)  # already latched: the loaded frame does not replace it
+    assert np.array_equal(dut.reference(context), empty)
+    assert dut.GetOutputPort("drum_report").Eval(context).item_outside
+    with pytest.raises(ValueError, match="reference image"):
+        dut.set_reference(context, empty[:10])
+
+
 def test_unconnected_capture_latches_once_after_reference_time_and_skips_black_frames():
     dut = FloorInspector(K, X_WC=X_WC_FRONT, reference_time_s=0.2)
     simulator = Simulator(dut)

@@ -9,7 +9,13 @@ from diagrams.washer_loading import loading_params
 from stations.planning_model import make_planning_model
 from stations.scenario import load_scenario, scenario_file
 from systems.grasp.types import grasp_rotation
-from systems.planning.load_plan import LOAD_PHASES, DrumAxis, LoadPlanner, cylindrical_arc
+from systems.planning.load_plan import (
+    LOAD_PHASES,
+    TUCK_PHASES,
+    DrumAxis,
+    LoadPlanner,
+    cylindrical_arc,
+)
 from systems.planning.transit import plan_transit
 
 DOWN = grasp_rotation(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
@@ -37,14 +43,13 @@ def setup():
             "floor": floor, "params": params, "plan": plan.plan, "X_WO": X_WO}
 
 
-def test_the_load_is_collision_free_by_the_plants_own_queries(setup):
-    # an independent planning model: its scene graph's penetration query, every 20 ms
-    model = make_planning_model(setup["scenario"])
+def assert_collision_free_by_the_plants_own_queries(scenario, plan):
+    """An independent planning model: its scene graph's penetration query, every 20 ms."""
+    model = make_planning_model(scenario)
     plant = model.plant()
     context = model.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     arm = plant.GetModelInstanceByName("arm")
-    plan = setup["plan"]
     trajectory = plan.arm_trajectory
     for t in np.arange(0.0, plan.duration_s, 0.02):
         plant.SetPositions(plant_context, arm, trajectory.value(t).ravel())
@@ -53,6 +58,35 @@ def test_the_load_is_collision_free_by_the_plants_own_queries(setup):
         names = [(query.inspector().GetName(p.id_A), query.inspector().GetName(p.id_B))
                  for p in pairs]
         assert not pairs, f"t = {t:.2f} s ({plan.phase_at(t)}): {names}"
+
+
+def test_the_load_is_collision_free_by_the_plants_own_queries(setup):
+    assert_collision_free_by_the_plants_own_queries(setup["scenario"], setup["plan"])
+
+
+def test_the_tuck_in_grasps_in_front_of_the_face_and_releases_inside_the_drum(setup):
+    planner, X_WO, params = setup["planner"], setup["X_WO"], setup["params"].load
+    item_W = X_WO.multiply(np.array([0.0, 0.03, -0.19]))  # on the face, below the opening
+    result = planner.plan_tuck_in(setup["q_home"], item_W, setup["drum"], params)
+    assert result.success, result.reason
+    plan = result.plan
+    phases = list(plan.phase_of_knot)
+    order = [p for i, p in enumerate(phases) if p != "start" and (i == 0 or phases[i - 1] != p)]
+    assert order == list(TUCK_PHASES)
+    # the close: the TCP in front of the face beside the item, the fingers closing along it
+    close = X_WO.inverse().multiply(plan.tool_points_W[phases.index("close")])
+    assert 0.0 < close[0] < 0.06 and np.linalg.norm(close[1:] - [0.03, -0.19]) < 0.03
+    t_close = sum(plan.phase_times("close")) / 2
+    planner.plant.SetPositions(planner.context, planner.full(
+        plan.arm_trajectory.value(t_close).ravel()))
+    R_WT = planner.tcp.CalcPoseInWorld(planner.context).rotation().matrix()
+    assert abs(R_WT[2, 0]) < 0.02, "the fingers close horizontally, along the face"
+    assert R_WT[2, 2] < -0.5, "the approach leans down towards the face"
+    release = X_WO.inverse().multiply(plan.tool_points_W[phases.index("release")])
+    assert release[0] < -0.15 and np.hypot(release[1], release[2]) < 0.15
+    assert plan.width_at(0.5 * sum(plan.phase_times("tuck"))) == 0.0
+    np.testing.assert_allclose(plan.q_knots[-1], setup["q_home"], atol=1e-9)
+    assert_collision_free_by_the_plants_own_queries(setup["scenario"], plan)
 
 
 def test_the_load_releases_inside_the_drum_and_ends_at_the_inspection_pose(setup):
