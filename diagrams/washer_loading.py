@@ -42,7 +42,7 @@ from diagrams.hardware_mode import (
 from diagrams.replay import make_meshcat, save_replay, start_recording
 from diagrams.runner import RunOutputs, make_simulator, wait_for_meshcat_viewer
 from diagrams.task_run import RunOptions
-from diagrams.washer_inspection import washer_floor_roi
+from diagrams.washer_inspection import empty_references, washer_floor_roi
 from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
@@ -244,6 +244,46 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else None,
         "pictures": [p.name for p in pictures],
     }
+
+
+def run_drum_correction(scenario: Scenario) -> dict:
+    """The drum inspection and its corrections on a scene that starts with the garments where
+    the scenario places them (e.g. ``door_rim``), in the whole diagram: the inspectors take
+    the empty station's images as references (`empty_references`), the sequencer locates
+    the drum and starts an attempt at the inspection (`LoadingSequencer.inspect_now`), and
+    the task runs until done or ``simulation_duration``. Returns the garments' ground-truth
+    states before (at the inspection) and after, the attempt and the times."""
+    wall_start = time.perf_counter()
+    references = empty_references(scenario)
+    diagram, systems = build_washer_loading(scenario)
+    simulator = make_simulator(diagram, scenario)
+    context = simulator.get_mutable_context()
+    for name, camera in (("drum_inspector", DRUM_CAMERA), ("floor_inspector", FLOOR_CAMERA)):
+        systems[name].set_reference(systems[name].GetMyMutableContextFromRoot(context),
+                                    references[camera])
+    sequencer, station = systems["sequencer"], systems["station"]
+    seq_context = sequencer.GetMyMutableContextFromRoot(context)
+    washer = Washer.from_scenario(scenario)
+
+    def states() -> list[str]:
+        truth = station.GetOutputPort("cloth.ground_truth").Eval(
+            station.GetMyContextFromRoot(context))
+        return washer.classify(truth.positions, truth.garment_id)
+
+    status = sequencer.GetOutputPort("status").Eval(seq_context)
+    while status.mode != "pick" and context.get_time() < scenario.simulation_duration:
+        if status.mode == "done":
+            raise ValueError(f"run_drum_correction: {status.reason}")
+        simulator.AdvanceTo(context.get_time() + 0.05)  # until the drum is located
+        status = sequencer.GetOutputPort("status").Eval(seq_context)
+    before = states()
+    sequencer.inspect_now(seq_context)
+    while status.mode != "done" and context.get_time() < scenario.simulation_duration:
+        simulator.AdvanceTo(context.get_time() + POLL_S)
+        status = sequencer.GetOutputPort("status").Eval(seq_context)
+    return {"before": before, "after": states(), "attempt": status.attempts[0],
+            "end_reason": status.reason, "sim_time_s": round(context.get_time(), 3),
+            "wall_time_s": round(time.perf_counter() - wall_start, 3)}
 
 
 def garment_states(labels: list[str] | None, garments: int) -> dict:

@@ -194,6 +194,25 @@ class LoadingSequencer(LeafSystem):
         """Every inspection so far: (time s, ``drum``/``floor``, report)."""
         return self._task(context).reports
 
+    def inspect_now(self, context: Context) -> None:
+        """Starts an attempt at the drum inspection in ``context``, as if a load had just
+        ended, e.g. to check and correct a load made by hand or before a restart; the task
+        then goes on as after any load (``candidate_rank`` −1, ``grasp_W`` NaN: no grasp).
+
+        Raises:
+            ValueError: the drum is not located yet, or the task is executing, waiting or
+                done (call it when ``status.mode`` is ``pick``).
+        """
+        task = self._task(context)
+        if task.status.mode != "pick" or task.status.drum is None:
+            raise ValueError(f"inspect_now: the task is in mode '{task.status.mode}'; it "
+                             "needs the drum located and the task about to pick")
+        attempt = Attempt(len(task.status.attempts), context.get_time(), -1, (np.nan,) * 3)
+        status = replace(task.status, mode="inspect_drum",
+                         attempts=(*task.status.attempts, attempt))
+        context.get_mutable_abstract_state(int(self._state)).set_value(
+            replace(task, status=status))
+
     # -- the state machine -------------------------------------------------------------------
 
     def _task(self, context: Context) -> _Task:

@@ -13,22 +13,14 @@ import pytest
 from diagrams.bin_picking import basket_image_roi
 from diagrams.cli import main
 from diagrams.replay import screenshot_replay
-from diagrams.runner import make_simulator
-from diagrams.washer_inspection import case_scenario, empty_references
-from diagrams.washer_loading import (
-    BASKET_CAMERA,
-    DRUM_CAMERA,
-    FLOOR_CAMERA,
-    Washer,
-    build_washer_loading,
-)
+from diagrams.washer_inspection import case_scenario
+from diagrams.washer_loading import BASKET_CAMERA, Washer, run_drum_correction
 from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import load_scenario, scenario_file
 from stations.station import hold_default_commands, make_station
 from systems.camera import CameraIntrinsics
 from systems.grasp.cloud import depth_to_points
-from systems.planning.loading_sequencer import Attempt
 
 METRIC_KEYS = {"task", "seed", "sim_time_s", "wall_time_s", "real_time_factor", "garments",
                "attempts", "complete", "partial", "fell", "recoveries", "garments_left",
@@ -162,40 +154,11 @@ def test_the_basket_roi_holds_the_basket_interior_seen_by_the_overhead_camera():
 
 def test_the_drum_correction_tucks_a_towel_hanging_over_the_rim_into_the_drum():
     """The drum inspection of a towel hanging out over the door's lower rim, and its
-    correction, in the whole diagram; scored by the cloth's ground truth. The sequencer is
-    started at the drum inspection of an attempt (the basket is empty), with the inspectors'
-    references the empty station's images."""
+    correction, in the whole diagram; scored by the cloth's ground truth."""
     scenario = replace(case_scenario("door_rim", "towel", 0), simulation_duration=40.0)
-    references = empty_references(scenario)
-    diagram, systems = build_washer_loading(scenario)
-    simulator = make_simulator(diagram, scenario)
-    context = simulator.get_mutable_context()
-    for name, camera in (("drum_inspector", DRUM_CAMERA), ("floor_inspector", FLOOR_CAMERA)):
-        systems[name].set_reference(systems[name].GetMyMutableContextFromRoot(context),
-                                    references[camera])
-    sequencer, station = systems["sequencer"], systems["station"]
-    seq_context = sequencer.GetMyMutableContextFromRoot(context)
-    washer = Washer.from_scenario(scenario)
-
-    def labels():
-        truth = station.GetOutputPort("cloth.ground_truth").Eval(
-            station.GetMyContextFromRoot(context))
-        return washer.classify(truth.positions, truth.garment_id)
-
-    simulator.AdvanceTo(0.2)
-    assert labels() == ["partly_out"]
-    while sequencer.GetOutputPort("status").Eval(seq_context).mode == "wait":
-        simulator.AdvanceTo(context.get_time() + 0.05)  # until the drum is located
-    state = seq_context.get_mutable_abstract_state(0)
-    task = state.get_value()
-    attempt = Attempt(0, context.get_time(), 0, (0.0, 0.0, 0.0))
-    state.set_value(replace(task, status=replace(task.status, mode="inspect_drum",
-                                                 attempts=(attempt,))))
-    status = sequencer.GetOutputPort("status").Eval(seq_context)
-    while status.mode != "done" and context.get_time() < scenario.simulation_duration:
-        simulator.AdvanceTo(context.get_time() + 0.25)
-        status = sequencer.GetOutputPort("status").Eval(seq_context)
-    first = status.attempts[0]
-    assert first.outcome == "partial" and first.corrections[0].kind == "drum", status
+    run = run_drum_correction(scenario)
+    assert run["before"] == ["partly_out"]
+    first = run["attempt"]
+    assert first.outcome == "partial" and first.corrections[0].kind == "drum", first
     assert first.corrections[0].executed, first.corrections[0].reason
-    assert labels() == ["in_drum"]
+    assert run["after"] == ["in_drum"], first

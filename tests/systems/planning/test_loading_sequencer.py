@@ -142,3 +142,28 @@ def test_an_item_on_the_floor_is_fell_and_picked_from_the_floor(world):
     assert first.outcome == "fell"
     assert first.corrections and first.corrections[0].kind == "floor"
     assert first.corrections[0].executed, first.corrections[0].reason
+
+
+def test_inspect_now_starts_an_attempt_at_the_drum_inspection(world):
+    p_rim = world["X_WO"].translation() + np.array([0.0, 0.05, -0.13])
+    builder = DiagramBuilder()
+    seq = builder.AddSystem(LoadingSequencer(world["planner"], world["q_home"],
+                                             world["params"]))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    c = seq.GetMyMutableContextFromRoot(context)
+    seq.GetInputPort("grasp_candidates").FixValue(c, GraspResult.empty(
+        "entropy", "flat", "nothing rises"))
+    seq.GetInputPort("drum_report").FixValue(c, _drum_report(world, p_rim))
+    seq.GetInputPort("floor_report").FixValue(c, FloorReport(STATUS_OK, ""))
+    seq.GetInputPort("arm_state").FixValue(c, np.concatenate([world["q_home"], np.zeros(6)]))
+    with pytest.raises(ValueError, match="mode 'wait'"):
+        seq.inspect_now(c)  # the drum is not located yet
+    simulator = Simulator(diagram, context)
+    while seq.GetOutputPort("status").Eval(c).mode != "pick":
+        simulator.AdvanceTo(context.get_time() + 0.01)
+    seq.inspect_now(c)
+    simulator.AdvanceTo(context.get_time() + 0.2)
+    status = seq.GetOutputPort("status").Eval(c)
+    assert len(status.attempts) == 1 and status.attempts[0].outcome == "partial"
+    assert status.attempts[0].corrections[0].kind == "drum" and status.mode == "execute"
