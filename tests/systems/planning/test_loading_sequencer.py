@@ -44,7 +44,8 @@ def _drum_report(world, outside_at=None):
                       **geometry)
 
 
-def _run(world, grasps, drum, floor, until_s, q_measured=None):
+def _sequencer(world, grasps, drum, floor, q_measured=None):
+    """The sequencer alone with fixed inputs: it, its context, and the simulator."""
     builder = DiagramBuilder()
     seq = builder.AddSystem(LoadingSequencer(world["planner"], world["q_home"],
                                              world["params"]))
@@ -56,7 +57,11 @@ def _run(world, grasps, drum, floor, until_s, q_measured=None):
     seq.GetInputPort("floor_report").FixValue(c, floor)
     q = world["q_home"] if q_measured is None else q_measured
     seq.GetInputPort("arm_state").FixValue(c, np.concatenate([q, np.zeros(6)]))
-    simulator = Simulator(diagram, context)
+    return seq, c, Simulator(diagram, context)
+
+
+def _run(world, grasps, drum, floor, until_s, q_measured=None):
+    seq, c, simulator = _sequencer(world, grasps, drum, floor, q_measured)
     modes = []
     t = 0.0
     while t < until_s:
@@ -146,24 +151,15 @@ def test_an_item_on_the_floor_is_fell_and_picked_from_the_floor(world):
 
 def test_inspect_now_starts_an_attempt_at_the_drum_inspection(world):
     p_rim = world["X_WO"].translation() + np.array([0.0, 0.05, -0.13])
-    builder = DiagramBuilder()
-    seq = builder.AddSystem(LoadingSequencer(world["planner"], world["q_home"],
-                                             world["params"]))
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    c = seq.GetMyMutableContextFromRoot(context)
-    seq.GetInputPort("grasp_candidates").FixValue(c, GraspResult.empty(
-        "entropy", "flat", "nothing rises"))
-    seq.GetInputPort("drum_report").FixValue(c, _drum_report(world, p_rim))
-    seq.GetInputPort("floor_report").FixValue(c, FloorReport(STATUS_OK, ""))
-    seq.GetInputPort("arm_state").FixValue(c, np.concatenate([world["q_home"], np.zeros(6)]))
+    seq, c, simulator = _sequencer(
+        world, GraspResult.empty("entropy", "flat", "nothing rises"),
+        _drum_report(world, p_rim), FloorReport(STATUS_OK, ""))
     with pytest.raises(ValueError, match="mode 'wait'"):
         seq.inspect_now(c)  # the drum is not located yet
-    simulator = Simulator(diagram, context)
     while seq.GetOutputPort("status").Eval(c).mode != "pick":
-        simulator.AdvanceTo(context.get_time() + 0.01)
+        simulator.AdvanceTo(c.get_time() + 0.01)
     seq.inspect_now(c)
-    simulator.AdvanceTo(context.get_time() + 0.2)
+    simulator.AdvanceTo(c.get_time() + 0.2)
     status = seq.GetOutputPort("status").Eval(c)
     assert len(status.attempts) == 1 and status.attempts[0].outcome == "partial"
     assert status.attempts[0].corrections[0].kind == "drum" and status.mode == "execute"
