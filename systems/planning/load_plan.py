@@ -92,7 +92,7 @@ class LoadParams:
                                                        (45.0, 0.024))
     tuck_standoff_m: float = 0.10  # from this far out along the approach
     tuck_back_off_m: float = 0.05  # after the release the open fingers back off this far
-    tcp_above_fingertips_m: float = 0.02  # the TCP sits this far behind the fingertips
+    tcp_above_fingertips_m: float = PickParams.tcp_above_fingertips_m  # the gripper's
     open_width_m: float = 0.10
     closed_width_m: float = 0.0
     carry_height_m: float = 0.05  # the carry runs this far above the pick's clearance ...
@@ -233,9 +233,9 @@ class LoadPlanner:
         ``q_start``, carry to the pre-entry point; to ``tuck_standoff_m`` before the item
         and on towards the face, tilted down, until the fingertips are just off it
         (``tuck_approaches``), the fingers closing horizontally across the folds of the
-        cloth that hangs there; close; up in front of the face to the pre-entry point and in along
-        the axis to the push point, drawing the hanging part up over the lip; release;
-        straight back out along the axis, and back to ``q_end``."""
+        cloth that hangs there; close; up in front of the face to the pre-entry point and in
+        along the axis to the push point, drawing the hanging part up over the lip; release;
+        back off, close the fingers, straight back out along the axis, and to ``q_end``."""
         params = params if params is not None else LoadParams()
         q_end = q_start if q_end is None else q_end
         reasons = []
