@@ -47,7 +47,7 @@ from stations.cameras import camera_info
 from stations.planning_model import make_planning_model
 from stations.scenario import GarmentConfig, Scenario
 from systems.grasp import GraspSelector
-from systems.grasp.types import CHAIN_SEPARATOR, COLLAR_METHOD, METHODS, GraspResult
+from systems.grasp.types import COLLAR_METHOD, METHODS, GraspResult, parse_method_chain
 from systems.inspection import DrumGeometry, DrumInspector, FloorInspector
 from systems.planning.load_plan import LoadPlanner
 from systems.planning.loading_sequencer import OUTCOMES, LoadingParams, LoadingSequencer
@@ -373,8 +373,11 @@ def summarize(episodes: list[dict]) -> dict:
 def run_task(scenario: Scenario, options: RunOptions, out: RunOutputs) -> dict:
     """``laundry run washer-loading [--garments G] [--episodes K] [--seed N] [--method M]``."""
     method = options.option("method") or DEFAULT_METHOD
-    if method == COLLAR_METHOD or not all(
-            m in METHODS for m in method.split(CHAIN_SEPARATOR)):
+    try:
+        usable = COLLAR_METHOD not in parse_method_chain(method)  # collar needs a model file
+    except ValueError:
+        usable = False
+    if not usable:
         raise ValueError(f"--method {method!r}: washer-loading takes one of {', '.join(METHODS)} "
                          f"or a fallback chain of them such as {DEFAULT_METHOD!r}")
     options.one_episode_on_hardware()
