@@ -109,34 +109,52 @@ class Washer:
         return Washer(X_WO.GetAsMatrix4(), door.inner_radius_m, DRUM_RADIUS_M, depth,
                       np.array([lo[0], lo[1], floor[2]]), np.array([hi[0], hi[1], hi[2] + 0.15]))
 
-    def classify(self, positions: np.ndarray, garment_id: np.ndarray) -> list[str]:
-        """Per garment: ``in_drum``, ``partly_out``, ``on_floor``, ``in_basket`` or
-        ``elsewhere``."""
+    def regions(self, positions: np.ndarray) -> dict[str, np.ndarray]:
+        """Per particle: ``inside`` (the drum's cylinder, or on the lip within the door
+        opening no more than ``DOOR_TOLERANCE_M`` in front of the door plane: a closing door
+        pushes it in), ``on_floor`` (below 3 cm) and ``in_basket`` (the basket's inner box)."""
         X_OW = np.linalg.inv(self.X_WO)
         p_O = positions @ X_OW[:3, :3].T + X_OW[:3, 3]
         r = np.hypot(p_O[:, 1], p_O[:, 2])
         in_drum = (p_O[:, 0] < 0) & (p_O[:, 0] > -self.drum_depth_m - 0.02) \
             & (r < self.drum_radius_m + 0.02)
-        # cloth resting on the lip within the opening, no further out than the gasket: a
-        # closing door pushes it in
         in_door = (p_O[:, 0] < DOOR_TOLERANCE_M) & (r < self.door_radius_m + 0.01)
-        inside = in_drum | in_door
-        in_box = np.all((positions >= self.basket_lo) & (positions <= self.basket_hi), axis=1)
-        on_floor = positions[:, 2] < 0.03
-        labels = []
+        return {"inside": in_drum | in_door, "on_floor": positions[:, 2] < 0.03,
+                "in_basket": np.all((positions >= self.basket_lo)
+                                    & (positions <= self.basket_hi), axis=1)}
+
+    def classify(self, positions: np.ndarray, garment_id: np.ndarray) -> list[str]:
+        """Per garment: ``in_drum`` (every particle inside), ``partly_out`` (some inside),
+        ``on_floor`` (any on the floor), ``in_basket`` (most in the basket) or
+        ``elsewhere``, in that order of precedence."""
+        return [end["state"] for end in self.garment_ends(positions, garment_id)]
+
+    def garment_ends(self, positions: np.ndarray, garment_id: np.ndarray) -> list[dict]:
+        """Per garment: its ``state`` (`classify`), where its particles are (``centroid_m``,
+        ``lowest_m`` and ``highest_m`` points in world) and the shares of them ``inside``
+        the drum, ``on_floor`` and ``in_basket`` (`regions`)."""
+        regions = self.regions(positions)
+        ends = []
         for g in range(int(garment_id.max()) + 1 if len(garment_id) else 0):
             m = garment_id == g
-            if inside[m].all():
-                labels.append("in_drum")
-            elif inside[m].any():
-                labels.append("partly_out")
-            elif on_floor[m].any():
-                labels.append("on_floor")
-            elif in_box[m].mean() > 0.5:
-                labels.append("in_basket")
+            share = {name: float(mask[m].mean()) for name, mask in regions.items()}
+            if share["inside"] == 1.0:
+                state = "in_drum"
+            elif share["inside"] > 0.0:
+                state = "partly_out"
+            elif share["on_floor"] > 0.0:
+                state = "on_floor"
+            elif share["in_basket"] > 0.5:
+                state = "in_basket"
             else:
-                labels.append("elsewhere")
-        return labels
+                state = "elsewhere"
+            p = positions[m]
+            ends.append({"state": state,
+                         "centroid_m": [round(float(v), 3) for v in p.mean(axis=0)],
+                         "lowest_m": [round(float(v), 3) for v in p[np.argmin(p[:, 2])]],
+                         "highest_m": [round(float(v), 3) for v in p[np.argmax(p[:, 2])]],
+                         **{f"share_{k}": round(v, 3) for k, v in share.items()}})
+        return ends
 
 
 def build_washer_loading(scenario: Scenario, method: str = DEFAULT_METHOD,
@@ -212,10 +230,10 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
             seen_attempts = len(status.attempts)
             pictures += write_grasp_picture(systems, context, status, out_dir, seen_attempts)
     bar.close()
-    labels = None  # the garments' end states: ground truth, simulation only
+    ends = None  # where the garments ended: ground truth, simulation only
     if has_ground_truth(station):
         truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
-        labels = Washer.from_scenario(scenario).classify(truth.positions, truth.garment_id) \
+        ends = Washer.from_scenario(scenario).garment_ends(truth.positions, truth.garment_id) \
             if garments else []
     if out_dir is not None:
         pictures += write_inspection_pictures(sequencer.reports(seq_context), out_dir)
@@ -232,7 +250,7 @@ def run_episode(scenario: Scenario, method: str = DEFAULT_METHOD, *,
         **outcome,
         "recoveries": sum(len(a.corrections) for a in attempts),
         "recoveries_executed": sum(c.executed for a in attempts for c in a.corrections),
-        **garment_states(labels, garments),
+        **garment_states(ends, garments),
         "attempt_log": [attempt_record(a) for a in attempts],
         "end_reason": status.reason or f"time bound {limit:.0f} s reached",
         "mean_selection_time_s": round(float(np.mean(status.selection_time_s)), 4)
@@ -265,10 +283,10 @@ def run_drum_correction(scenario: Scenario) -> dict:
     seq_context = sequencer.GetMyMutableContextFromRoot(context)
     washer = Washer.from_scenario(scenario)
 
-    def states() -> list[str]:
+    def ends() -> list[dict]:
         truth = station.GetOutputPort("cloth.ground_truth").Eval(
             station.GetMyContextFromRoot(context))
-        return washer.classify(truth.positions, truth.garment_id)
+        return washer.garment_ends(truth.positions, truth.garment_id)
 
     status = sequencer.GetOutputPort("status").Eval(seq_context)
     while status.mode != "pick" and context.get_time() < scenario.simulation_duration:
@@ -276,26 +294,32 @@ def run_drum_correction(scenario: Scenario) -> dict:
             raise ValueError(f"run_drum_correction: {status.reason}")
         simulator.AdvanceTo(context.get_time() + 0.05)  # until the drum is located
         status = sequencer.GetOutputPort("status").Eval(seq_context)
-    before = states()
+    before = ends()
     sequencer.inspect_now(seq_context)
     while status.mode != "done" and context.get_time() < scenario.simulation_duration:
         simulator.AdvanceTo(context.get_time() + POLL_S)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
-    return {"before": before, "after": states(), "attempt": status.attempts[0],
+    after = ends()
+    return {"before": [e["state"] for e in before], "after": [e["state"] for e in after],
+            "before_ends": before, "after_ends": after, "attempt": status.attempts[0],
             "end_reason": status.reason, "sim_time_s": round(context.get_time(), 3),
             "wall_time_s": round(time.perf_counter() - wall_start, 3)}
 
 
-def garment_states(labels: list[str] | None, garments: int) -> dict:
-    """Where the garments ended (ground truth; every figure None in hardware mode)."""
+def garment_states(ends: list[dict] | None, garments: int) -> dict:
+    """Where the garments ended (`Washer.garment_ends`; ground truth, every figure None in
+    hardware mode): the count per state, ``all_loaded``, ``garment_states`` and
+    ``garment_ends``."""
     counts = {"garments_in_drum": "in_drum", "garments_partly_out": "partly_out",
               "garments_on_floor": "on_floor", "garments_left": "in_basket",
               "garments_elsewhere": "elsewhere"}
-    if labels is None:
-        return {**dict.fromkeys(counts), "all_loaded": None, "garment_states": None}
+    if ends is None:
+        return {**dict.fromkeys(counts), "all_loaded": None, "garment_states": None,
+                "garment_ends": None}
+    labels = [end["state"] for end in ends]
     return {**{key: labels.count(label) for key, label in counts.items()},
             "all_loaded": garments > 0 and labels.count("in_drum") == garments,
-            "garment_states": labels}
+            "garment_states": labels, "garment_ends": ends}
 
 
 def attempt_record(attempt) -> dict:

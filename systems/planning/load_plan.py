@@ -235,7 +235,7 @@ class LoadPlanner:
         (``tuck_approaches``), the fingers closing horizontally across the folds of the
         cloth that hangs there; close; up in front of the face to the pre-entry point and in
         along the axis to the push point, drawing the hanging part up over the lip; release;
-        back off, close the fingers, straight back out along the axis, and to ``q_end``."""
+        back out along the axis with the fingers open, and to ``q_end``."""
         params = params if params is not None else LoadParams()
         q_end = q_start if q_end is None else q_end
         reasons = []
@@ -281,14 +281,13 @@ class LoadPlanner:
         targets += pose_path_targets("tuck", [p_touch, p_pre, p_push], R_tuck, R_in,
                                      w_closed, step_m=step)
         targets.append(ToolTarget("release", None, width_m=w_open, dwell_s=params.release_s))
-        # back off the released cloth, close the fingers (they then catch nothing) and
-        # straight back out along the axis: retracing the tuck would drag the cloth out again
+        # back off the released cloth and straight back out along the axis, the fingers open:
+        # retracing the tuck would drag the cloth out again, and fingers closed here pinch
+        # the cloth that still lies between them
         p_off = p_push + params.tuck_back_off_m * out
         targets += [ToolTarget("retreat", p, into, closing, w_open)
-                    for p in line_points(p_push, p_off, step)]
-        targets.append(ToolTarget("retreat", None, width_m=w_closed, dwell_s=params.close_s))
-        targets += [ToolTarget("retreat", p, into, closing, w_closed)
-                    for p in line_points(p_off, drum.point(params.pre_entry_m), step)]
+                    for p in line_points(p_push, p_off, step)
+                    + line_points(p_off, drum.point(params.pre_entry_m), step)]
         self.plant.SetPositions(self.context, self.full(q_start))
         reached = follow_tool_targets(self.plant, self.context, self._arm, self.tcp, carry,
                                       params.carry_speeds, initial_width_m=w_open,

@@ -75,6 +75,7 @@ def test_one_episode_with_two_garments_empties_the_basket_into_the_drum(tmp_path
     assert episode["end_reason"].startswith("basket empty"), episode["end_reason"]
     assert metrics["garments"] == 2 and metrics["garments_left"] == 0
     assert metrics["garments_in_drum"] == 2 and metrics["all_loaded"] is True
+    assert [end["share_inside"] for end in episode["garment_ends"]] == [1.0, 1.0]
     assert metrics["attempts"] >= 1
     assert metrics["complete"] + metrics["partial"] + metrics["fell"] == metrics["attempts"]
     for name in ("attempt1_grasp.png", "inspection00_drum.png", "inspection01_floor.png"):
@@ -103,6 +104,13 @@ def test_the_ground_truth_scoring_of_garments():
     garment_id = np.repeat(np.arange(len(garments)), 2)
     assert washer.classify(positions, garment_id) == [
         "in_drum", "in_drum", "partly_out", "on_floor", "in_basket", "elsewhere"]
+    ends = washer.garment_ends(positions, garment_id)
+    partly_out, on_floor = ends[2], ends[3]
+    assert partly_out["share_inside"] == 0.5 and on_floor["share_on_floor"] == 0.5
+    np.testing.assert_allclose(on_floor["centroid_m"], [0.3, 0.05, 0.03], atol=1e-3)
+    np.testing.assert_allclose(on_floor["lowest_m"], [0.3, 0.0, 0.01], atol=1e-3)
+    np.testing.assert_allclose(ends[5]["highest_m"], [0.0, -0.5, 1.5], atol=1e-3)
+    assert ends[4]["share_in_basket"] == 1.0 and ends[5]["share_in_basket"] == 0.0
 
 
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path):

@@ -85,6 +85,12 @@ def test_the_tuck_in_grasps_in_front_of_the_face_and_releases_inside_the_drum(se
     release = X_WO.inverse().multiply(plan.tool_points_W[phases.index("release")])
     assert release[0] < -0.15 and np.hypot(release[1], release[2]) < 0.15
     assert plan.width_at(0.5 * sum(plan.phase_times("tuck"))) == 0.0
+    # out of the drum with the fingers open: closed, they would pinch the released cloth
+    t0, t1 = plan.phase_times("retreat")
+    assert all(plan.width_at(t) == params.open_width_m for t in np.linspace(t0, t1, 9))
+    out = X_WO.inverse().multiply(plan.tool_points_W[len(phases) - 1 - phases[::-1].index(
+        "retreat")])
+    assert out[0] > 0.0, "the retreat ends in front of the door plane"
     np.testing.assert_allclose(plan.q_knots[-1], setup["q_home"], atol=1e-9)
     assert_collision_free_by_the_plants_own_queries(setup["scenario"], plan)
 
