@@ -3,7 +3,8 @@ a garment hanging out over the door's lower rim (scenario ``inspect_door_rim``, 
 ``door_rim``), each kind of the washer's garment pool × seeds (the seed draws the garment's
 pose). The whole diagram inspects the drum, corrects up to ``max_corrections`` times
 (`diagrams.washer_loading.run_drum_correction`), and the cloth's ground truth scores the
-end: the share of scenes that end with the garment in the drum.
+end: the share of scenes that end with the garment in the drum. Each row keeps where the
+garment ended (``after_end``: `diagrams.washer_loading.Washer.garment_ends`).
 
     .venv/bin/python benchmarks/washer_corrections.py --seeds 2
 
@@ -42,7 +43,8 @@ def main() -> None:
                          "corrections_planned": len(attempt.corrections),
                          "corrections_executed": sum(c.executed for c in attempt.corrections),
                          "reasons": [c.reason for c in attempt.corrections if c.reason],
-                         "sim_time_s": run["sim_time_s"], "wall_time_s": run["wall_time_s"]})
+                         "sim_time_s": run["sim_time_s"], "wall_time_s": run["wall_time_s"],
+                         "after_end": run["after_ends"][0]})
             print(json.dumps(rows[-1])[:300], flush=True)
     out_before = [r for r in rows if r["before"] == "partly_out"]
     fixed = [r for r in out_before if r["after"] == "in_drum"]

@@ -270,7 +270,8 @@ def run_drum_correction(scenario: Scenario) -> dict:
     the empty station's images as references (`empty_references`), the sequencer locates
     the drum and starts an attempt at the inspection (`LoadingSequencer.inspect_now`), and
     the task runs until done or ``simulation_duration``. Returns the garments' ground-truth
-    states before (at the inspection) and after, the attempt and the times."""
+    states (``before``, at the inspection, and ``after``) and where they were
+    (``before_ends``, ``after_ends``: `Washer.garment_ends`), the attempt and the times."""
     wall_start = time.perf_counter()
     references = empty_references(scenario)
     diagram, systems = build_washer_loading(scenario)

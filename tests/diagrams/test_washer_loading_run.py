@@ -166,7 +166,9 @@ def test_the_drum_correction_tucks_a_towel_hanging_over_the_rim_into_the_drum():
     scenario = replace(case_scenario("door_rim", "towel", 0), simulation_duration=40.0)
     run = run_drum_correction(scenario)
     assert run["before"] == ["partly_out"]
+    assert 0.0 < run["before_ends"][0]["share_inside"] < 1.0
     first = run["attempt"]
     assert first.outcome == "partial" and first.corrections[0].kind == "drum", first
     assert first.corrections[0].executed, first.corrections[0].reason
     assert run["after"] == ["in_drum"], first
+    assert run["after_ends"][0]["share_inside"] == 1.0
