@@ -393,7 +393,8 @@ class LoadPlanner:
                        ) -> list[ToolTarget]:
         """From the pre-entry point: the entry along the axis; the push deeper and up (tilting
         up), which draws the garment's tail in over the lip; the release; the sweep, fingers
-        closed, back and in again low over the drum floor, pushing the load down and in."""
+        closed and their roll free, back and in again low over the drum floor, pushing the
+        load down and in."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
         p_push = drum.point(params.push_m, -params.push_up_m)
@@ -422,7 +423,10 @@ class LoadPlanner:
                                      frame(sweeping), w, step_m=params.cartesian_step_m)
         targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
                                      frame(sweeping), w, step_m=params.cartesian_step_m)
-        return targets
+        # the closed fingers sweep with their roll free: a roll fixed by the grasp's yaw runs
+        # the wrist into a joint limit at the low point for some yaws
+        return [replace(t, closing_W=None) if t.phase == "sweep" and t.p_WT is not None
+                else t for t in targets]
 
     @staticmethod
     def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:

@@ -129,6 +129,26 @@ def test_the_push_goes_deeper_and_up_and_the_sweep_low_over_the_drum_floor(setup
     assert sweep[0] < entry[0] - 0.05 and sweep[2] < entry[2] - 0.08  # deeper, low
 
 
+@pytest.mark.parametrize("yaw_deg", [105.0, 120.0])
+def test_grasps_whose_roll_reaches_the_wrist_limit_in_the_drum_still_load_as_chosen(setup, yaw_deg):
+    """At these wrinkle yaws a sweep with the grasp's roll kept finds no IK solution at its
+    low point (the wrist at its limit): the sweep's roll is free, so the grasp is kept as
+    chosen rather than turned a quarter."""
+    planner, params = setup["planner"], setup["params"]
+    a = np.radians(yaw_deg)
+    R_WG = grasp_rotation(np.array([np.cos(a), np.sin(a), 0.0]), np.array([0.0, 0.0, 1.0]))
+    closing = R_WG[:, 1]  # across the wrinkle
+    result = planner.plan_load(setup["q_home"], setup["floor"] + np.array([0.0, 0.0, 0.2]),
+                               R_WG, params.basket_pick, setup["drum"])
+    assert result.success, result.reason
+    plan = result.plan
+    planner.plant.SetPositions(planner.context, planner.full(
+        plan.arm_trajectory.value(plan.phase_times("close")[1]).ravel()))
+    x_W = planner.tcp.CalcPoseInWorld(planner.context).rotation().matrix()[:, 0]
+    assert abs(x_W @ closing) > 0.99, "the fingers close along the chosen axis"
+    assert_collision_free_by_the_plants_own_queries(setup["scenario"], plan)
+
+
 def test_unreachable_and_upward_grasps_give_no_plan_with_the_reason(setup):
     planner, params = setup["planner"], setup["params"]
     far = planner.plan_load(setup["q_home"], np.array([2.5, 0.0, 0.5]), DOWN,
