@@ -27,6 +27,7 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.planning import RobotDiagram, SceneGraphCollisionChecker
 
+from systems.grasp.types import grasp_rotation
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.pick_plan import PickParams, pick_targets
 from systems.planning.tool_ik import solve_tool_ik
@@ -101,8 +102,9 @@ class LoadParams:
     insertion_clearance_m: float = 0.005  # IK keeps the arm this far from everything
     speeds: MotionSpeeds = field(default_factory=MotionSpeeds)
     # the carry runs in free space (checked for collisions edge by edge): a faster wrist
-    # turn between its knots is no IK branch change
-    carry_speeds: MotionSpeeds = field(default_factory=lambda: MotionSpeeds(max_step_rad=1.0))
+    # turn between its knots is no IK branch change (the lift from a floor pick at the
+    # washer's foot, (0.5, 0.2) m, passes the wrist's singularity with a 1.13 rad step)
+    carry_speeds: MotionSpeeds = field(default_factory=lambda: MotionSpeeds(max_step_rad=1.5))
     transit: TransitParams = field(default_factory=lambda: TransitParams(clearance_m=0.01))
 
 
@@ -192,6 +194,29 @@ class LoadPlanner:
         if turned.success:
             return turned
         return ArmPlanResult(None, f"{first.reason}; turned a quarter: {turned.reason}")
+
+    def plan_floor_load(self, q_start: np.ndarray, p_item_W: np.ndarray, pick: PickParams,
+                        drum: DrumAxis, leans_deg: tuple[float, ...],
+                        params: LoadParams | None = None, q_end: np.ndarray | None = None
+                        ) -> ArmPlanResult:
+        """The floor correction (§2.3): the load (`plan_load`) of an item fallen on the floor
+        at ``p_item_W``, its approach leaning ``leans_deg[i]`` from vertical away from the
+        arm's base, each lean tried in turn until one plans (a vertical forearm at the
+        floor is the wrist's singularity, but near the base only a vertical one reaches).
+        The fingers close across the lean, so both fingertips stay at the same height."""
+        p = np.asarray(p_item_W, dtype=float)
+        out = np.array([p[0], p[1], 0.0]) - np.array([self._base_W[0], self._base_W[1], 0.0])
+        out /= max(np.linalg.norm(out), 1e-9)
+        reasons = []
+        for lean_deg in leans_deg:
+            lean = np.radians(lean_deg)
+            up = np.cos(lean) * np.array([0.0, 0.0, 1.0]) - np.sin(lean) * out
+            result = self.plan_load(q_start, p, grasp_rotation(out, up), pick, drum, params,
+                                    q_end)
+            if result.success:
+                return result
+            reasons.append(f"leaning {lean_deg:g}°: {result.reason}")
+        return ArmPlanResult(None, "; ".join(reasons) or "no lean to try")
 
     def _plan_load(self, q_start: np.ndarray, p_WG: np.ndarray, R_WG: np.ndarray,
                    pick: PickParams, drum: DrumAxis, params: LoadParams, q_end: np.ndarray

@@ -39,7 +39,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
-from systems.grasp.types import GraspResult, grasp_rotation
+from systems.grasp.types import GraspResult
 from systems.inspection.types import STATUS_OK, DrumReport, FloorReport
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.load_plan import DrumAxis, LoadParams, LoadPlanner
@@ -113,7 +113,9 @@ class LoadingParams:
     max_attempts: int = 8
     max_corrections: int = 2  # per attempt
     max_candidates: int = 5
-    floor_lean_deg: float = 20.0  # a floor pick's approach leans this far from vertical
+    # a floor pick's approach leans this far from vertical, away from the arm's base; each
+    # lean is tried in turn until one plans (near the base only a vertical one reaches)
+    floor_leans_deg: tuple[float, ...] = (20.0, 0.0)
     start_pose_tolerance_rad: float = 0.02  # measured start vs q_inspect, per joint
 
     def __post_init__(self) -> None:
@@ -325,15 +327,10 @@ class LoadingSequencer(LeafSystem):
             planned = self._planner.plan_tuck_in(self._q(context), p, status.drum,
                                                  self._params.load, self._q_inspect)
         else:
-            # the approach leans outwards, away from the arm's base (a vertical forearm at
-            # the floor is the wrist's singularity); the fingers close across the lean, so
-            # both fingertips stay at the same height
-            out = np.array([p[0], p[1], 0.0]) / max(np.hypot(p[0], p[1]), 1e-9)
-            lean = np.radians(self._params.floor_lean_deg)
-            up = np.cos(lean) * np.array([0.0, 0.0, 1.0]) - np.sin(lean) * out
-            R = grasp_rotation(out, up)
-            planned = self._planner.plan_load(self._q(context), p, R, self._params.floor_pick,
-                                              status.drum, self._params.load, self._q_inspect)
+            planned = self._planner.plan_floor_load(self._q(context), p,
+                                                    self._params.floor_pick, status.drum,
+                                                    self._params.floor_leans_deg,
+                                                    self._params.load, self._q_inspect)
         correction = Correction(kind, planned.success, t, planned.reason)
         a = replace(a, corrections=(*a.corrections, correction))
         task = replace(task, status=replace(status, attempts=(*status.attempts[:-1], a)))

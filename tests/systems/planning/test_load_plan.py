@@ -149,6 +149,26 @@ def test_grasps_whose_roll_reaches_the_wrist_limit_in_the_drum_still_load_as_cho
     assert_collision_free_by_the_plants_own_queries(setup["scenario"], plan)
 
 
+def test_a_floor_item_near_the_base_is_picked_vertically_when_no_leaning_approach_reaches(
+        setup):
+    """At 0.3 m from the base the leaning approach (20°) has no IK solution above the
+    item; the vertical one, tried next, plans, and the load is collision-free."""
+    planner, params = setup["planner"], setup["params"]
+    item = np.array([0.3, 0.0, 0.05])
+    result = planner.plan_floor_load(setup["q_home"], item, params.floor_pick, setup["drum"],
+                                     (20.0, 0.0), params.load)
+    assert result.success, result.reason
+    plan = result.plan
+    planner.plant.SetPositions(planner.context, planner.full(
+        plan.arm_trajectory.value(plan.phase_times("close")[1]).ravel()))
+    X_WT = planner.tcp.CalcPoseInWorld(planner.context)
+    assert X_WT.rotation().matrix()[2, 2] < -0.99, "the approach is vertical"
+    assert np.linalg.norm(X_WT.translation()[:2] - item[:2]) < 0.01
+    assert_collision_free_by_the_plants_own_queries(setup["scenario"], plan)
+    none = planner.plan_floor_load(setup["q_home"], item, params.floor_pick, setup["drum"], ())
+    assert not none.success and "no lean" in none.reason
+
+
 def test_unreachable_and_upward_grasps_give_no_plan_with_the_reason(setup):
     planner, params = setup["planner"], setup["params"]
     far = planner.plan_load(setup["q_home"], np.array([2.5, 0.0, 0.5]), DOWN,
