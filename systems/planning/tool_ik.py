@@ -80,7 +80,7 @@ def solve_tool_ik(
         else:
             R_WT = _tool_rotation(approach_W,
                                   np.asarray(closing_axis_W, dtype=float).reshape(3),
-                                  tool_frame.CalcRotationMatrixInWorld(context).col(0))
+                                  tool_frame.CalcRotationMatrixInWorld(context).matrix()[:, 0])
             ik.AddOrientationConstraint(tool_frame, RotationMatrix(), plant.world_frame(), R_WT,
                                         angle_tolerance_rad)
         if min_distance_m is not None:
