@@ -12,8 +12,10 @@ SYSTEM_PACKAGES := libusb-1.0-0 chromium
 demo: $(STAMP)
 	$(BIN)/laundry run washer-loading --garments 4 --out out/washer-loading
 
+# Two workers, one per core; a test file stays on one worker (its module fixtures are built
+# once). `pytest -n 0` runs the suite serially.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=10
 
 lint: $(STAMP)
 	$(BIN)/ruff check systems stations diagrams benchmarks tests models
