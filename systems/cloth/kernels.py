@@ -44,7 +44,12 @@ from systems.cloth.sdf import shape_sdf
 from systems.cloth.self_collision import closest_point_on_triangle
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-"""LLVM fast-math flags without "nnan"/"ninf", so NaN checks keep working."""
+"""LLVM fast-math flags without "nnan"/"ninf", so NaN checks keep working. Every function a
+fast-math kernel calls is ``inline="always"``: numba then inlines it before LLVM sees it. A
+callee compiled on its own is linked in, and LLVM may or may not inline it depending on
+whether it was compiled in this process or loaded from numba's cache; under fast math the
+two give different roundings, and the cloth, chaotic like any pile, a different outcome
+(a test passed or failed depending on which test had filled the cache first)."""
 
 
 @njit(cache=True)
@@ -127,7 +132,7 @@ def _combine(a, b):
     return 0.0 if a + b <= 0.0 else 2.0 * a * b / (a + b)
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _solve_distance(x, w, ei, ej, rest, alpha, lam, inv_h2, react):
     for c in range(ei.shape[0]):
         i, j = ei[c], ej[c]
@@ -190,7 +195,7 @@ def dihedral_and_gradient(x, a, b, c, d):
     return theta, k1 * n1x, k1 * n1y, k1 * n1z, k2 * n2x, k2 * n2y, k2 * n2z, sc, sd
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _solve_bending(x, w, quads, rest, alpha, overlap, lam, inv_h2, dx):
     """One Jacobi pass over the bending constraints: every correction is computed from the
     same positions and the sum is applied at the end. Cloth bending is soft (α̃ ≫ Σ w |∇C|²),
@@ -266,7 +271,7 @@ def _friction(rx, ry, rz, nx, ny, nz, depth, mus, muk):
     return f * tx, f * ty, f * tz
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _solve_tethers(x, w, ti, ta, tl, inv_h2, react):
     """Long-range attachments (Kim, Chentanez, Müller 2012): the unilateral, rigid
     constraint |x_i − x_a| <= L from a particle to a pinched particle a, L the geodesic rest
@@ -288,7 +293,7 @@ def _solve_tethers(x, w, ti, ta, tl, inv_h2, react):
             react[a, 2] += k * dz
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _solve_self(x, x_prev, w, tri, pp, pt, side, dist, mu_s, mu_k):
     """Particle–triangle self-collision (Müller et al. 2007, §4.4): keep particle p at
     C = (p − q)·n − D >= 0 from the closest point q = u a + v b + w c of the triangle, with
@@ -371,7 +376,7 @@ def _solve_self(x, x_prev, w, tri, pp, pt, side, dist, mu_s, mu_k):
         x[c, 2] += gc * fz
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _solve_contacts(x, x_prev, w, cand_p, cand_s, kinds, params, planes, n_planes, R, t, Rp, tp,
                     shape_mus, shape_muk, margin, mu_s, mu_k):
     for c in range(cand_p.shape[0]):

@@ -38,7 +38,7 @@ def _box2(px: float, pz: float, cx: float, cz: float, hx: float, hz: float):
     return qz, 0.0, sz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def shape_sdf(kind: int, params: np.ndarray, planes: np.ndarray, n_planes: int,
               px: float, py: float, pz: float):
     """Signed distance d (m, < 0 inside) and outward unit normal (nx, ny, nz) at a local point."""

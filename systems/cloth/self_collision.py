@@ -38,7 +38,7 @@ def _hash(ix, iy, iz, size):
     return ((ix * 92837111) ^ (iy * 689287499) ^ (iz * 283923481)) % size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def closest_point_on_triangle(px, py, pz, x, a, b, c):
     """Barycentric (u, v, w) of the point of triangle (x[a], x[b], x[c]) closest to p
     (Ericson, "Real-Time Collision Detection", §5.1.5)."""

@@ -25,7 +25,9 @@ import numpy as np
 from numba import njit, prange
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-"""LLVM fast-math flags without "nnan"/"ninf", so that NaN checks keep working."""
+"""LLVM fast-math flags without "nnan"/"ninf", so that NaN checks keep working. The kernels'
+callees are ``inline="always"``, so that their rounding does not depend on what numba's
+cache held (see `systems.cloth.kernels.FASTMATH`)."""
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,7 @@ def build_grid(points: np.ndarray, cell_m: float) -> RadiusGrid:
                       dims, float(cell_m))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _neighbour_ranges(c, cell_keys, cell_starts, dims, rows, lo_out, hi_out):
     """Fills the [lo, hi) point ranges of the cell rows around cell c (see ``cell_rows``);
     returns how many are non-empty."""
@@ -131,7 +133,7 @@ def _neighbour_ranges(c, cell_keys, cell_starts, dims, rows, lo_out, hi_out):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smallest_eigenvector(a00, a01, a02, a11, a12, a22):
     """Unit eigenvector of the smallest eigenvalue of a symmetric 3 × 3 matrix and the
     eigenvalues (λ_min, λ_mid, λ_max): trigonometric eigenvalues, then the largest cross

@@ -6,6 +6,7 @@ import pytest
 from systems.cloth.garments import GARMENTS
 from systems.cloth.mesh import Part
 from systems.cloth.scenes import buckle_layout, drop_on_table
+from systems.cloth.solver import simulate
 
 from .station_geometry import TABLE_TOP_Z, build, floor, table
 
@@ -22,6 +23,17 @@ def test_buckle_keeps_lengths_to_second_order():
         buckle_layout(xy, z, np.array([1.0, 0.0]), 1.5, 0.1, 0.0)
 
 
+def _still(scene, colliders, X_WS) -> bool:
+    """Whether the pile has come to rest: over the next 0.2 s half its particles move less
+    than 3 mm and 95 % less than 2.5 cm. Not the largest speed: a few particles in tight
+    creases, where self-collision and stretch push against each other, keep vibrating at up
+    to ~0.5 m/s with millimetre amplitude (over 12 draws of this drop perturbed by 1e-12 m,
+    the median moved <= 1.5 mm and the 95th percentile <= 16 mm)."""
+    later = simulate(scene.model, scene.state, scene.params, colliders, X_WS, 0.2)
+    moved = np.linalg.norm(later.positions - scene.state.positions, axis=1)
+    return bool(np.median(moved) < 0.003 and np.percentile(moved, 95) < 0.025)
+
+
 def test_polo_dropped_on_the_table_is_crumpled_on_it_and_seeded():
     colliders, X_WS = build(floor() + table())
     polo = GARMENTS["polo"]
@@ -29,7 +41,7 @@ def test_polo_dropped_on_the_table_is_crumpled_on_it_and_seeded():
     x = scene.state.positions
     t = scene.model.thickness.max()
     assert x[:, 2].min() > TABLE_TOP_Z - t, "on the table, not through it"
-    assert np.linalg.norm(scene.state.velocities, axis=1).max() < 0.3, "settled"
+    assert _still(scene, colliders, X_WS), "settled: it no longer slides or slumps"
     height = x[:, 2] - TABLE_TOP_Z
     assert np.percentile(height, 95) > 0.01, "crumpled: folds and wrinkles stand up"
     footprint = np.ptp(x[:, :2], axis=0)
@@ -43,6 +55,7 @@ def test_polo_dropped_on_the_table_is_crumpled_on_it_and_seeded():
     first = drop_on_table([polo], colliders, X_WS, TABLE_TOP_Z, (0.0, 0.0), seed=4,
                           settle_s=0.0)
     assert np.array_equal(again.state.positions, first.state.positions)
+    assert not _still(first, colliders, X_WS), "released in the air, it falls"
     assert not np.allclose(other.state.positions, first.state.positions)
 
 
