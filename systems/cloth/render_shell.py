@@ -3,8 +3,19 @@
 Drake renders deformable geometry registered with ``SceneGraph.RegisterDeformableGeometry``
 from a tetrahedral ``VolumeMesh`` (loaded from a ``.vtk`` file) whose vertex positions the
 geometry's configuration port sets every step. The shell of a garment has two vertices per
-particle, x ± (t/2) n (n the area-weighted vertex normal, t the cloth thickness), and three
-tetrahedra per triangle (the prism between the two layers), oriented positively at rest.
+particle, x ± (t/2) s n (n the area-weighted vertex normal, t the cloth thickness, s the
+crease factor below), and three tetrahedra per triangle (the prism between the two layers),
+oriented positively at rest.
+
+**Creases.** Where the cloth folds sharply over itself (a polo's collar turned down over the
+panel along the seam it shares with it, or a crumpled garment's tight fold) the faces about
+a vertex point in nearly opposite directions, their normals cancel, and n is whatever the
+remainder happens to be. The prism over a face stays right side out at a vertex only while
+the offset has a non-negative component along that face's normal f̂; where n points away
+from some face's, the prism turns inside out and renders as a dark notch. The shell
+therefore thins to nothing there: s = clip(min_f (n · f̂) / c, 0, 1) over the vertex's
+faces, c = ``CREASE_FULL_COS``: the full thickness while every face's normal is within 60°
+of the vertex normal (a bend of up to 120° between two equal faces), none on a fold.
 """
 
 from __future__ import annotations
@@ -16,6 +27,9 @@ import numpy as np
 
 from systems.cloth.mesh import ClothMesh
 
+CREASE_FULL_COS = 0.5  # cos 60°: the worst face normal's angle to n for the full thickness
+
+
 
 @dataclass(frozen=True)
 class GarmentShell:
@@ -23,29 +37,53 @@ class GarmentShell:
 
     particles: slice
     triangles: np.ndarray  # (T, 3) indices local to the garment
-    tetrahedra: np.ndarray  # (3T, 4) indices into the 2K shell vertices
+    tetrahedra: np.ndarray  # (≤ 3T, 4) indices into the 2K shell vertices
 
     @property
     def n_vertices(self) -> int:
         return 2 * (self.particles.stop - self.particles.start)
 
 
+def _face_vectors(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(T, 3) face area vectors: twice the area, along the normal of the winding."""
+    a, b, c = (positions[triangles[:, k]] for k in range(3))
+    return np.cross(b - a, c - a)
+
+
 def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(N, 3) unit area-weighted vertex normals of a triangle mesh (z up where undefined)."""
-    a, b, c = (positions[triangles[:, k]] for k in range(3))
-    face = np.cross(b - a, c - a)  # |face| = twice the area: area weighting
-    normals = np.zeros_like(positions)
+    face = _face_vectors(positions, triangles)
+    sums = np.zeros_like(positions)
     for k in range(3):
-        np.add.at(normals, triangles[:, k], face)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
+        np.add.at(sums, triangles[:, k], face)
+    length = np.linalg.norm(sums, axis=1, keepdims=True)
     up = np.array([0.0, 0.0, 1.0])
-    return np.where(length > 1e-12, normals / np.maximum(length, 1e-12), up)
+    return np.where(length > 1e-12, sums / np.maximum(length, 1e-12), up)
+
+
+def crease_factors(positions: np.ndarray, triangles: np.ndarray,
+                   normals: np.ndarray | None = None) -> np.ndarray:
+    """(N,) the shell's thickness factor s per vertex (module docstring): 1 on smooth cloth
+    and for a vertex of no face, 0 where some face's normal is 90° or more from ``normals``
+    (default: :func:`vertex_normals`)."""
+    n = vertex_normals(positions, triangles) if normals is None else normals
+    face = _face_vectors(positions, triangles)
+    area = np.linalg.norm(face, axis=1, keepdims=True)
+    unit = np.divide(face, area, out=np.zeros_like(face), where=area > 1e-24)
+    worst = np.ones(len(positions))
+    for k in range(3):
+        v = triangles[:, k]
+        np.minimum.at(worst, v, np.einsum("td,td->t", n[v], unit))
+    return np.clip(worst / CREASE_FULL_COS, 0.0, 1.0)
 
 
 def shell_vertices(positions: np.ndarray, triangles: np.ndarray, thickness: np.ndarray
                    ) -> np.ndarray:
-    """(2K, 3) shell vertices of one garment: the top layer, then the bottom layer."""
-    offset = 0.5 * np.asarray(thickness).reshape(-1, 1) * vertex_normals(positions, triangles)
+    """(2K, 3) shell vertices of one garment: the top layer x + (t/2) s n, then the bottom
+    layer x − (t/2) s n."""
+    n = vertex_normals(positions, triangles)
+    half = 0.5 * np.asarray(thickness, dtype=float) * crease_factors(positions, triangles, n)
+    offset = half.reshape(-1, 1) * n
     return np.vstack([positions + offset, positions - offset])
 
 
@@ -67,9 +105,13 @@ def build_shell(mesh: ClothMesh, garment: int, thickness: np.ndarray) -> Garment
     ])
     rest = shell_vertices(mesh.rest_positions[particles], triangles, thickness[particles])
     a, b, c, d = (rest[tets[:, j]] for j in range(4))
-    negative = np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a) < 0
-    tets[negative] = tets[negative][:, [1, 0, 2, 3]]
-    return GarmentShell(particles, triangles, tets)
+    volume6 = np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a)
+    tets[volume6 < 0] = tets[volume6 < 0][:, [1, 0, 2, 3]]
+    # a prism pinched at a rest crease keeps only its tetrahedra of volume (Drake refuses
+    # flat ones); their faces still cover the prism's top and bottom there
+    scale = np.max(np.abs(thickness[particles])) * max(np.ptp(rest, axis=0).max(), 1e-9) ** 2
+    solid = np.abs(volume6) > 1e-9 * scale
+    return GarmentShell(particles, triangles, tets[solid])
 
 
 def write_vtk(path: Path, vertices: np.ndarray, tetrahedra: np.ndarray) -> Path:

@@ -96,14 +96,20 @@ def test_over_the_door_rim_the_drum_inspector_finds_it_with_a_grasp_on_it(scenes
     assert not scene.floor_report.item_fallen, scene.floor_report.reason
 
 
-def test_on_the_gasket_alone_the_grey_skirt_would_be_missed(scenes):
+def test_on_the_gasket_alone_the_grey_skirt_is_barely_seen(scenes):
+    """§2.2 as written looks at the gasket's annulus only: there the grey skirt on the grey
+    gasket changes under 1 % of the ROI, at the edge of the 0.5 % an item needs (0.40 % on
+    renders with the shell's crease notches, 0.56 % without). The strip of the washer's
+    face below the gasket shows the skirt several times over."""
     scene = scenes["door_rim"]
     view = scene.views[DRUM_CAMERA]
-    annulus_only = DrumParams(roi_margin_m=0.002, roi_beyond_outer_m=0.0)  # §2.2 as written
+    annulus_only = DrumParams(roi_margin_m=0.002, roi_beyond_outer_m=0.0)
     report = inspect_drum(view.rgb, scene.references[DRUM_CAMERA], view.intrinsics,
                           view.X_WC, annulus_only)
-    assert report.status == STATUS_OK and not report.item_outside  # grey on grey
-    assert scene.drum_report.item_outside  # the face below the gasket shows it
+    assert report.status == STATUS_OK
+    assert report.item_area_frac < 2 * annulus_only.min_item_area_frac, report.reason
+    assert scene.drum_report.item_outside
+    assert scene.drum_report.item_area_frac > 5 * max(report.item_area_frac, 1e-3)
 
 
 def test_without_its_floor_area_the_floor_check_mistakes_the_hanging_garment(scenes):
