@@ -61,6 +61,7 @@ from systems.collar import (
     TrainingParams,
     train_collar_detector,
 )
+from systems.collar.cloth_mask import ClothMaskParams, segment_cloth
 from systems.collar.features import Descriptors, compute_descriptors
 from systems.collar.grid import dense_grid
 from systems.collar.inputs import check_depth
@@ -76,6 +77,7 @@ DEFAULT_CONFIGS = "sift:128,gdh:32,both:128:32,sift:64,gdh:16,both:64:16"
 TRAIN_SHARE = 0.7
 SPLIT_SEED = 0  # "the training set is used consistently for all experiments"
 TOP_K = 5
+SEGMENTED = "segmented"  # the --cloth-mask mode of the station's own segmentation
 RECALL_GRID = np.linspace(0.0, 1.0, 51)
 
 
@@ -113,15 +115,38 @@ def split_blue_polo(images: list[DatasetImage]) -> tuple[list[DatasetImage], lis
 # --- the descriptor cache -----------------------------------------------------------------
 
 
-class DescriptorCache:
-    """SIFT + GDH descriptors of every dataset image, computed once (float16 on disk)."""
+MASKS = (False, True, SEGMENTED)  # no mask, the dataset's label masks, the segmentation
 
-    def __init__(self, folder: Path, features: FeatureParams, cloth_mask: bool) -> None:
-        key = json.dumps({"features": asdict(features), "mask": cloth_mask}, sort_keys=True)
+
+class DescriptorCache:
+    """SIFT + GDH descriptors of every dataset image, computed once (float16 on disk), with
+    the cloth mask ``cloth_mask`` (one of ``MASKS``)."""
+
+    def __init__(self, folder: Path, features: FeatureParams, cloth_mask: bool | str) -> None:
+        if cloth_mask not in MASKS:
+            raise ValueError(f"cloth_mask must be one of {MASKS}, got {cloth_mask!r}")
+        what = {"features": asdict(features), "mask": cloth_mask}
+        if cloth_mask == SEGMENTED:
+            what["segmentation"] = asdict(ClothMaskParams())
+        key = json.dumps(what, sort_keys=True)
         self.folder = folder / hashlib.sha256(key.encode()).hexdigest()[:12]
         self.folder.mkdir(parents=True, exist_ok=True)
         self.features, self.cloth_mask = features, cloth_mask
         self.seconds: dict[tuple[str, int], float] = {}
+        self._masks: dict[tuple[str, int], np.ndarray] = {}
+
+    def mask(self, image: DatasetImage) -> np.ndarray | None:
+        """The image's cloth mask in this cache's mode: None, the labels', or segmented
+        from the image (``systems.collar.cloth_mask``, what the station does)."""
+        if not self.cloth_mask:
+            return None
+        if self.cloth_mask is True:
+            return image.cloth_mask()
+        key = (image.subset, image.index)
+        if key not in self._masks:
+            self._masks[key] = segment_cloth(image.rgb(), image.depth_m(), image.intrinsics,
+                                             image.X_WC).mask
+        return self._masks[key]
 
     def get(self, image: DatasetImage) -> Descriptors:
         path = self.folder / f"{image.subset}_{image.index:04d}.npz"
@@ -134,8 +159,7 @@ class DescriptorCache:
                                    {k: f[f"valid_{k}"] for k in ("sift", "gdh")})
         t0 = time.perf_counter()
         depth = check_depth(image.depth_m(), rgb.shape[:2])
-        mask = image.cloth_mask() if self.cloth_mask else None
-        d = compute_descriptors(rgb, depth, self.features, ("sift", "gdh"), mask)
+        d = compute_descriptors(rgb, depth, self.features, ("sift", "gdh"), self.mask(image))
         seconds = time.perf_counter() - t0
         np.savez(path, seconds=seconds, **{k: d.descriptors[k].astype(np.float16)
                                           for k in ("sift", "gdh")},
@@ -249,19 +273,26 @@ def _detect(detector: CollarDetector, image: DatasetImage, cache: DescriptorCach
             refine: bool | None = None) -> dict:
     rgb = image.rgb()
     desc = cache.get(image)
-    mask = image.cloth_mask() if cache.cloth_mask else None
+    mask = cache.mask(image)
     result = detector.detect_with_maps(rgb, image.depth_m(), mask=mask, refine=refine,
                                        descriptors=desc)
     seconds = cache.seconds[(image.subset, image.index)] + result.timings_s.get("total_s", 0.0)
     dets = [{"score": d.score, "probability": d.probability, "box": list(d.box),
              "grasp_px": list(d.grasp_px)} for d in result.detections]
-    return image_record(image, dets, seconds)
+    record = image_record(image, dets, seconds)
+    if cache.cloth_mask == SEGMENTED:  # how well the segmentation matched the labels
+        truth = image.cloth_mask()
+        record["mask_iou"] = round(float((mask & truth).sum() / max((mask | truth).sum(), 1)),
+                                   4)
+    return record
 
 
 def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
-            cache: DescriptorCache) -> dict:
-    """Trains one model (the run's negatives and vocabularies) and scores it on the test
-    images of every subset, without χ² on the blue polo, and the random baseline."""
+            cache: DescriptorCache, training: DescriptorCache | None = None) -> dict:
+    """Trains one model (the run's negatives and vocabularies; on ``training``'s
+    descriptors, default ``cache``'s) and scores it on the test images of every subset (on
+    ``cache``'s), without χ² on the blue polo, and the random baseline."""
+    training = cache if training is None else training
     train, blue_test = split_blue_polo(dataset["blue_polo"])
     params = CollarParams(
         features=cache.features,
@@ -272,8 +303,8 @@ def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
                           "little")
     t0 = time.perf_counter()
     model = train_collar_detector(
-        [im.sample(cache.cloth_mask) for im in train], params, np.random.default_rng(seed),
-        descriptors=[cache.get(im) for im in train])
+        [im.sample(bool(training.cloth_mask)) for im in train], params,
+        np.random.default_rng(seed), descriptors=[training.get(im) for im in train])
     train_s = time.perf_counter() - t0
     detector = CollarDetector(model)
     tests = {"blue_polo": blue_test, **{s: dataset[s] for s in ("others", "mixed")
@@ -295,20 +326,24 @@ def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
 
 
 def runs(data: Path, configs: list[dict], start: int, count: int, path: Path,
-         cloth_mask: bool) -> None:
+         cloth_mask: bool | str) -> None:
+    """The (config, run) records (module docstring). With ``cloth_mask`` = SEGMENTED the
+    models train on the label masks (the annotation) and are tested on the segmentation."""
     dataset = load_collar_dataset(data)
     if "blue_polo" not in dataset:
         raise SystemExit(f"{data}: no blue_polo subset (run `benchmarks/collars.py data`)")
     images = [im for ims in dataset.values() for im in ims]
     features = FeatureParams(focal_px=dataset_focal_px(images))
     cache = DescriptorCache(data / ".descriptors", features, cloth_mask)
+    training = DescriptorCache(data / ".descriptors", features, True) \
+        if cloth_mask == SEGMENTED else cache
     done = json.loads(path.read_text()) if path.exists() else []
     have = {(r["config"], r["run"], r["cloth_mask"]) for r in done}
     for config in configs:
         for run in range(start, start + count):
             if (config["name"], run, cloth_mask) in have:
                 continue
-            record = run_one(dataset, config, run, cache)
+            record = run_one(dataset, config, run, cache, training)
             done.append(record)
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(done) + "\n")
@@ -366,6 +401,8 @@ def figures_of(records: list[dict]) -> dict:
                              for v in mean_curve],
             "pr_runs_reaching": reached.round(3).tolist(),
             "detection_time_s": _mean_std(times),
+            "mask_iou": _mean_std([im["mask_iou"] for im in records[0]["subsets"][s]
+                                   if "mask_iou" in im]),
             "random_baseline": {"ap": _mean_std(base_ap),
                                 "top_k_rate": np.mean(base_at, 0).round(4).tolist()},
         }
@@ -467,7 +504,8 @@ def summary(run_files: list[Path], out: Path, pictures: Path) -> dict:
             unique.append(r)
     groups: dict[str, list[dict]] = {}
     for r in unique:
-        groups.setdefault(r["config"] + ("_mask" if r["cloth_mask"] else ""), []).append(r)
+        suffix = {False: "", True: "_mask", SEGMENTED: "_segmented"}[r["cloth_mask"]]
+        groups.setdefault(r["config"] + suffix, []).append(r)
     figures = {"configs": {name: figures_of(rs) for name, rs in sorted(groups.items())},
                "paper_top1": PAPER_TOP1, "aim_top1": AIM_TOP1,
                "paper_subset_sizes": PAPER_SIZES}
@@ -537,9 +575,12 @@ def main() -> None:
     r.add_argument("--configs", default=DEFAULT_CONFIGS)
     r.add_argument("--start-run", type=int, default=0)
     r.add_argument("--runs", type=int, default=10)
-    r.add_argument("--cloth-mask", action="store_true",
-                   help="the paper's segmented cloth (the dataset's label masks) in training "
-                        "and testing")
+    r.add_argument("--cloth-mask", nargs="?", const="labels", default=None,
+                   choices=("labels", SEGMENTED),
+                   help="the paper's segmented cloth: 'labels' (the default when given: the "
+                        "dataset's label masks in training and testing) or 'segmented' (label "
+                        "masks in training, systems.collar.cloth_mask's segmentation in "
+                        "testing, as the station does)")
     r.add_argument("--file-tag", default="")
     r.add_argument("--results", type=Path, default=RESULTS)
     s = sub.add_parser("summary")
@@ -551,7 +592,8 @@ def main() -> None:
         configs = [parse_config(c) for c in args.configs.split(",") if c.strip()]
         tag = f"_{args.file_tag}" if args.file_tag else ""
         runs(args.data, configs, args.start_run, args.runs,
-             args.results / f"collars_runs{tag}.json", args.cloth_mask)
+             args.results / f"collars_runs{tag}.json",
+             {None: False, "labels": True, SEGMENTED: SEGMENTED}[args.cloth_mask])
     else:
         results = getattr(args, "results", RESULTS)
         summary(sorted(results.glob("collars_runs*.json")), results / "collars.json", results)

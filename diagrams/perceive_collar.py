@@ -10,8 +10,11 @@ grid. A colour image of another size is mapped onto it by ``--color-to-depth`` "
 registered, and one of another size is scaled to the depth's size (the assumption that both
 cameras see the same field of view, recorded in ``result.json``). ``--camera-pose
 x,y,z,roll,pitch,yaw`` (m, degrees; default 1.2 m above the origin looking straight down)
-puts the grasps in a z-up world. ``--mask`` (a PNG on the depth grid, non-zero = cloth) is
-needed by models trained with ``--cloth-mask``.
+puts the grasps in a z-up world. Models trained with ``--cloth-mask`` need the cloth mask
+the paper assumes: ``--mask`` (a PNG on the depth grid, non-zero = cloth), or without it the
+cloth is segmented from the table (``systems.collar.cloth_mask``: the table plane seen from
+``--camera-pose``, and a colour threshold); an image with no cloth found gives
+``no_collar``, with the segmentation's reason in ``notes``.
 
 Writes ``DIR/result.json``: ``method`` "collar", ``status`` and ``reason`` (``no_collar``
 when nothing is found), ``grasps`` (ARCHITECTURE §10: ``position_m``, ``rotation_matrix``,
@@ -149,21 +152,24 @@ def perceive_collar(model_path: Path, rgb_path: Path, depth_path: Path, out: Pat
     mapping = _floats(color_to_depth_text, (3, 4), "--color-to-depth") \
         if color_to_depth_text else None
     rgb, used = color_on_depth_grid(read_rgb(Path(rgb_path)), (H, W), mapping)
-    mask = None
+    mask, segmentation_note = None, ""
     if mask_path is not None:
         m = cv2.imread(str(mask_path), cv2.IMREAD_GRAYSCALE)
         if m is None or m.shape != (H, W):
             raise ValueError(f"{mask_path}: expected a {W}×{H} grey mask on the depth grid")
         mask = m > 0
     elif detector.model.info.get("cloth_mask"):
-        raise ValueError(f"{model_path}: the model was trained with --cloth-mask; pass --mask")
+        from systems.collar.cloth_mask import segment_cloth
+
+        cloth = segment_cloth(rgb, depth, K, X_WC)  # an empty mask gives no detection
+        mask, segmentation_note = cloth.mask, cloth.reason
     result = detector.detect_with_maps(rgb, depth, mask=mask, intrinsics=K, X_WC=X_WC,
                                        refine=refine)
     pairs = detection_candidates(result.detections, X_WC)
     grasps = [{**c.as_dict(), "box_px": list(d.box), "grasp_px": list(d.grasp_px),
                "probability": d.probability} for d, c in pairs]
     best = result.detections[0] if result.detections else None
-    notes = []
+    notes = [f"cloth segmentation: {segmentation_note}"] if segmentation_note else []
     focal = detector.model.params.features.focal_px
     if abs(focal - fx) > 0.05 * fx:
         notes.append(f"the model was trained for f = {focal:g} px, this camera has fx = "

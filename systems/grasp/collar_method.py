@@ -91,9 +91,15 @@ def select_grasps_collar(
     The maps: ``score`` the first layer's probability map at image resolution (Fig. 3, NaN
     where no window is centred), ``mask`` the detection windows, ``labels`` window k + 1.
 
+    ``mask`` is the cloth mask the paper assumes (§II). A model trained with cloth masks
+    (``laundry train collars --cloth-mask``) needs one; without ``mask`` it is segmented
+    here from the image and depth (``systems.collar.cloth_mask.segment_cloth``: the table
+    plane and a colour threshold), which needs ``X_WC`` (up).
+
     Empty (``no_collar``) when the detector returns no window (nothing scoreable, or every
-    peak below ``DetectionParams.min_probability``) or none of its windows has depth at its
-    grasp point; ``empty_input`` when the depth image has no valid pixel.
+    peak below ``DetectionParams.min_probability``), none of its windows has depth at its
+    grasp point, or the segmentation finds no cloth (its reason is given); ``empty_input``
+    when the depth image has no valid pixel.
 
     Raises:
         ValueError: malformed inputs (named).
@@ -113,9 +119,23 @@ def select_grasps_collar(
         maps = _maps(np.full((H, W), np.nan, np.float32), [])
         return GraspResult.empty(METHOD, STATUS_EMPTY_INPUT, "no valid depth", maps,
                                  {"total": time.perf_counter() - t0})
+    segmentation_s = 0.0
+    if mask is None and detector.model.info.get("cloth_mask"):
+        from systems.collar.cloth_mask import segment_cloth
+
+        t1 = time.perf_counter()
+        cloth = segment_cloth(rgb, z, intrinsics, X)
+        segmentation_s = time.perf_counter() - t1
+        if cloth.empty:
+            maps = _maps(np.full((H, W), np.nan, np.float32), [])
+            return GraspResult.empty(METHOD, STATUS_NO_COLLAR, f"no collar: {cloth.reason}",
+                                     maps, {"segmentation": segmentation_s,
+                                            "total": time.perf_counter() - t0})
+        mask = cloth.mask
     result = detector.detect_with_maps(rgb, z, mask=mask, intrinsics=intrinsics, X_WC=X,
                                        refine=refine)
-    timings = {**result.timings_s, "total": time.perf_counter() - t0}
+    timings = {**result.timings_s, "segmentation": segmentation_s,
+               "total": time.perf_counter() - t0}
     detections = result.detections
     maps = _maps(result.probability_map_px(), [d.box for d in detections])
     if not detections:

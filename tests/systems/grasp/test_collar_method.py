@@ -123,3 +123,40 @@ def test_model_file_errors_name_the_file(model_path, tmp_path):
     with pytest.raises(ValueError, match="collar_model_path is for method 'collar'"):
         mut.GraspSelector(CameraInfo(W, H, K.fx, K.fy, K.cx, K.cy), "entropy",
                           collar_model_path=model_path)
+
+
+def _on_a_table(rgb, depth, border_px=12):
+    """The scene with a ``border_px`` ring of bare white table around its cloth."""
+    rgb, depth = rgb.copy(), depth.copy()
+    ring = np.ones(depth.shape, bool)
+    ring[border_px:-border_px, border_px:-border_px] = False
+    rgb[ring] = (235, 235, 240)
+    depth[ring] = TABLE_M
+    return rgb, depth, ring
+
+
+def test_a_model_trained_on_cloth_masks_gets_the_table_segmented_away(model_path, tmp_path):
+    """Without a mask given, a model that needs one (``info["cloth_mask"]``) has the cloth
+    segmented from the table (systems.collar.cloth_mask): no candidate on the bare table,
+    and a bare table is "no collar" with the segmentation's reason."""
+    from dataclasses import replace
+
+    from systems.collar import load_model
+
+    model = load_model(model_path)
+    masked = save_model(tmp_path / "masked.npz",
+                        replace(model, info={**model.info, "cloth_mask": True}))
+    detector = CollarDetector.load(masked)
+    found = 0
+    for rgb, depth, _ in make_set(7, 4):
+        rgb, depth, table = _on_a_table(rgb, depth)
+        result = select_grasps_collar(detector, rgb, depth, K, X_WC=X_WC)
+        assert result.timings_s["segmentation"] > 0
+        for c in result.candidates:
+            assert not table[c.pixel_rc], "a candidate on the bare table"
+        found += result.status == STATUS_OK
+    assert found >= 3
+    rgb, depth, _ = make_set(7, 1)[0]
+    bare = select_grasps_collar(detector, np.full_like(rgb, 235),
+                                np.full(depth.shape, TABLE_M), K, X_WC=X_WC)
+    assert bare.status == STATUS_NO_COLLAR and "no cloth on the table" in bare.reason
