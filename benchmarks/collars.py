@@ -375,7 +375,7 @@ def figures_of(records: list[dict]) -> dict:
     subsets = [s for s in SUBSETS if all(s in r["subsets"] for r in records)]
     for s in subsets:
         aps, curves, at, cum, times = [], [], [], [], []
-        base_ap, base_at = [], []
+        base_ap, base_at, base_cum = [], [], []
         for r in records:
             p, rc, ap = pr_curve(r["subsets"][s])
             aps.append(ap)
@@ -385,7 +385,9 @@ def figures_of(records: list[dict]) -> dict:
             cum.append(c)
             times += [im["time_s"] for im in r["subsets"][s]]
             base_ap.append(pr_curve(r["random"][s])[2])
-            base_at.append(top_k_rates(r["random"][s])[0])
+            base_a, base_c = top_k_rates(r["random"][s])
+            base_at.append(base_a)
+            base_cum.append(base_c)
         curves = np.array(curves)
         reached = np.isfinite(curves).mean(0)
         mean_curve = _nanmean(curves)
@@ -404,7 +406,8 @@ def figures_of(records: list[dict]) -> dict:
             "mask_iou": _mean_std([im["mask_iou"] for im in records[0]["subsets"][s]
                                    if "mask_iou" in im]),
             "random_baseline": {"ap": _mean_std(base_ap),
-                                "top_k_rate": np.mean(base_at, 0).round(4).tolist()},
+                                "top_k_rate": np.mean(base_at, 0).round(4).tolist(),
+                                "top_k_cumulative": np.mean(base_cum, 0).round(4).tolist()},
         }
     plain = [pr_curve(r["no_chi2"]["blue_polo"]) for r in records if "blue_polo" in r["no_chi2"]]
     if plain:
@@ -466,9 +469,17 @@ def plot_curves(series: list[tuple[str, list, list]], title: str, path: Path) ->
 
 
 def plot_top_k(rows: list[tuple[str, list[float]]], title: str, path: Path) -> None:
-    """Stacked bars of the rank-1 … rank-5 hit rates (Fig. 5), one bar per label."""
-    W, H, left, t, b = max(420, 100 * len(rows) + 120), 460, 60, 40, 150
+    """Fig. 5's stacked bars, one per label: ``rows`` hold the cumulative top-1 … top-5
+    rates (the share of images with a hit within the first k windows), so the bar's k-th
+    segment is what the k-th window adds and the whole bar is the top-5 rate (≤ 1)."""
+    font, scale_txt = cv2.FONT_HERSHEY_SIMPLEX, 0.36
+    widest = max([cv2.getTextSize(part, font, scale_txt, 1)[0][0]
+                  for label, _ in rows for part in label.split("/")] + [60])
+    step = max(100, widest + 16)
+    W, H, left, t, b = max(420, step * len(rows) + 120), 460, 60, 40, 150
     img = np.full((H, W, 3), 255, np.uint8)
+    rows = [(label, np.diff(np.concatenate([[0.0], cum])).clip(0).tolist())
+            for label, cum in rows]
     top = max([sum(v) for _, v in rows] + [0.1])
     scale = (H - t - b) / top
     for v in np.linspace(0, top, 5):
@@ -479,7 +490,7 @@ def plot_top_k(rows: list[tuple[str, list[float]]], title: str, path: Path) -> N
     cv2.putText(img, title, (left, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
     shades = [(40, 40, 200), (60, 120, 230), (80, 170, 240), (120, 210, 250), (180, 235, 255)]
     for i, (label, rates) in enumerate(rows):
-        x0, base = left + 20 + 100 * i, H - b
+        x0, base = left + 20 + step * i, H - b
         for k, rate in enumerate(rates):
             h = round(rate * scale)
             cv2.rectangle(img, (x0, base - h), (x0 + 40, base), shades[k], -1)
@@ -487,9 +498,10 @@ def plot_top_k(rows: list[tuple[str, list[float]]], title: str, path: Path) -> N
         cv2.putText(img, f"{rates[0]:.2f}", (x0, H - b + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.38,
                     (0, 0, 0), 1, cv2.LINE_AA)
         for j, part in enumerate(label.split("/")):
-            cv2.putText(img, part, (x0 - 6, H - b + 30 + 14 * j), cv2.FONT_HERSHEY_SIMPLEX,
-                        0.36, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(img, "bars: hit rate of the top-1 (bottom) ... top-5 window", (left, H - 12),
+            cv2.putText(img, part, (x0 - 6, H - b + 30 + 14 * j), font, scale_txt, (0, 0, 0),
+                        1, cv2.LINE_AA)
+    cv2.putText(img, "bars: share of images with a hit in the top 1 (bottom, number) ... top 5",
+                (left, H - 12),
                 cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
     cv2.imwrite(str(path), img)
 
@@ -531,9 +543,9 @@ def summary(run_files: list[Path], out: Path, pictures: Path) -> dict:
                            f["no_chi2_blue_polo"]["pr_runs_reaching"]))
         plot_curves(series[:8], "collars, blue polo: with and without the chi2 layer",
                     pictures / "collars_no_chi2.png")
-    rows = [(f"{s[:5]}/{n}", f["subsets"][s]["top_k_rate"]) for s in SUBSETS
+    rows = [(f"{s[:5]}/{n}", f["subsets"][s]["top_k_cumulative"]) for s in SUBSETS
             for n, f in configs.items() if s in f["subsets"]]
-    rows += [(f"{s[:5]}/random", f["subsets"][s]["random_baseline"]["top_k_rate"])
+    rows += [(f"{s[:5]}/random", f["subsets"][s]["random_baseline"]["top_k_cumulative"])
              for s in SUBSETS for f in list(configs.values())[:1] if s in f["subsets"]]
     if rows:
         plot_top_k(rows, "collars: top-k true-positive rates", pictures / "collars_topk.png")

@@ -155,25 +155,35 @@ def build_bin_picking(scenario: Scenario, method: str, meshcat: Meshcat | None =
         raise ValueError(f"--method {method!r}: must be one of {', '.join(METHODS)}")
     if CAMERA not in scenario.cameras:
         raise ValueError(f"bin-picking needs a camera named '{CAMERA}' in the scenario")
+    selector = GraspSelector(camera_info(scenario.cameras[CAMERA]), method)
+    return build_pick_diagram(scenario, selector, CAMERA, basket_pick_params(scenario),
+                              "bin_picking", meshcat, hardware)
+
+
+def build_pick_diagram(scenario: Scenario, selector: GraspSelector, camera: str,
+                       params: PickParams, name: str, meshcat: Meshcat | None = None,
+                       hardware: HardwareMode | None = None
+                       ) -> tuple[Diagram, Diagram, GraspSelector, PickSequencer]:
+    """``station (camera) → selector → PickSequencer(params) → station (arm, gripper)``,
+    the arm named ``arm`` with its TCP ``gripper::grasp_center``; returns the diagram
+    (named ``name``), the station, the selector and the sequencer."""
     builder = DiagramBuilder()
     station = add_task_station(builder, scenario, meshcat, hardware)
-    selector = builder.AddNamedSystem("grasp_selector", GraspSelector(
-        camera_info(scenario.cameras[CAMERA]), method))
+    builder.AddNamedSystem("grasp_selector", selector)
     for port in ("rgb_image", "depth_image"):
-        builder.Connect(station.GetOutputPort(f"{CAMERA}.{port}"), selector.GetInputPort(port))
-    builder.Connect(station.GetOutputPort(f"{CAMERA}.body_pose_in_world"),
+        builder.Connect(station.GetOutputPort(f"{camera}.{port}"), selector.GetInputPort(port))
+    builder.Connect(station.GetOutputPort(f"{camera}.body_pose_in_world"),
                     selector.GetInputPort("X_WC"))
     planning = make_planning_model(scenario)
     plant = planning.plant()
     sequencer = builder.AddNamedSystem("pick_sequencer", PickSequencer(
-        plant, "arm", "grasp_center", "gripper", basket_pick_params(scenario),
-        perceive_at_s=PERCEIVE_AT_S))
+        plant, "arm", "grasp_center", "gripper", params, perceive_at_s=PERCEIVE_AT_S))
     sequencer.planning_model = planning  # keeps the plant's owner alive with the system
     builder.Connect(selector.GetOutputPort("grasp_candidates"),
                     sequencer.GetInputPort("grasp_candidates"))
     connect_arm_commander(builder, station, sequencer, GRIP_FORCE_LIMIT_N)
     diagram = builder.Build()
-    diagram.set_name("bin_picking")
+    diagram.set_name(name)
     return diagram, station, selector, sequencer
 
 
@@ -188,14 +198,38 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
     """Builds and simulates one pick, scores it (in simulation), and (with ``out_dir``)
     writes its pictures."""
     wall_start = time.perf_counter()
-    diagram, station, selector, sequencer = build_bin_picking(scenario, method, meshcat,
-                                                              hardware)
+    built = build_bin_picking(scenario, method, meshcat, hardware)
+    return simulate_pick(built, scenario, method, wall_start, out_dir=out_dir,
+                         hardware=hardware).outcome
+
+
+@dataclass(frozen=True, eq=False)
+class SimulatedPick:
+    """A simulated pick: its scored ``outcome``, the sequencer's final ``status``, the cloth
+    at the start (``positions0``, None on hardware) and its ground truth at the end
+    (``truth``, None on hardware)."""
+
+    outcome: PickOutcome
+    status: PickStatus
+    positions0: np.ndarray | None
+    truth: object | None
+
+
+def simulate_pick(built: tuple[Diagram, Diagram, GraspSelector, PickSequencer],
+                  scenario: Scenario, method: str, wall_start: float, *,
+                  out_dir: Path | None = None, hardware: HardwareMode | None = None,
+                  camera: str = CAMERA, picture_scale: int = 3) -> SimulatedPick:
+    """Simulates the pick diagram ``built`` (of :func:`build_pick_diagram`) until the pick
+    is done, writes the selection pictures of ``camera`` (with ``out_dir``) and scores the
+    pick from the cloth's ground truth (module docstring; not on hardware)."""
+    diagram, station, selector, sequencer = built
     simulator = make_simulator(diagram, scenario)
     context = simulator.get_mutable_context()
     station_context = station.GetMyContextFromRoot(context)
     seq_context = sequencer.GetMyContextFromRoot(context)
     clock = start_task(simulator, station, hardware)
     scored = has_ground_truth(station)
+    positions0 = None
     if scored:
         positions0 = station.GetOutputPort("cloth.positions").Eval(station_context
                                                                    ).reshape(-1, 3)
@@ -204,7 +238,8 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
     status: PickStatus = sequencer.GetOutputPort("status").Eval(seq_context)
     if out_dir is not None:
         write_selection_pictures(station, station_context, selector,
-                                 selector.GetMyContextFromRoot(context), status, out_dir)
+                                 selector.GetMyContextFromRoot(context), status, out_dir,
+                                 camera, picture_scale)
     while status.mode != "done" and context.get_time() < limit:
         clock.advance_to(context.get_time() + 0.25)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
@@ -217,7 +252,7 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
         sim_time_s=context.get_time(), wall_time_s=time.perf_counter() - wall_start,
     )
     if not scored:
-        return outcome
+        return SimulatedPick(outcome, status, None, None)
     truth = station.GetOutputPort("cloth.ground_truth").Eval(station_context)
     held_particles = truth.attached.get("gripper", np.zeros(0, dtype=int))
     held = np.unique(truth.garment_id[held_particles]) if len(held_particles) else []
@@ -229,20 +264,22 @@ def run_episode(scenario: Scenario, method: str, *, meshcat: Meshcat | None = No
         clear = float(truth.positions[mask, 2].min() - positions0[mask, 2].min())
     lift_needed = LIFTED_FRACTION * sequencer.params.lift_height_m
     success = bool(status.attempted and len(held) > 0 and lift >= lift_needed)
-    return replace(outcome, success=success, garments_held=len(held), lift_m=lift,
-                   clear_m=clear)
+    outcome = replace(outcome, success=success, garments_held=len(held), lift_m=lift,
+                      clear_m=clear)
+    return SimulatedPick(outcome, status, positions0, truth)
 
 
 def write_selection_pictures(station: Diagram, station_context, selector: GraspSelector,
-                             selector_context, status: PickStatus, out_dir: Path) -> list[Path]:
-    """PNGs of what the selector saw and chose: colour with the ranked grasps (the chosen
-    one thick), depth, labels, and the method's score map, mask and convexity map."""
+                             selector_context, status: PickStatus, out_dir: Path,
+                             camera: str = CAMERA, scale: int = 3) -> list[Path]:
+    """PNGs of what the selector saw and chose in ``camera``'s images (enlarged ``scale``
+    times): colour with the ranked grasps (the chosen one thick), depth, labels, and the
+    method's score map, mask and convexity map."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    rgb = station.GetOutputPort(f"{CAMERA}.rgb_image").Eval(station_context).data[..., :3]
-    depth = station.GetOutputPort(f"{CAMERA}.depth_image").Eval(station_context).data
-    labels = station.GetOutputPort(f"{CAMERA}.label_image").Eval(station_context).data
+    rgb = station.GetOutputPort(f"{camera}.rgb_image").Eval(station_context).data[..., :3]
+    depth = station.GetOutputPort(f"{camera}.depth_image").Eval(station_context).data
+    labels = station.GetOutputPort(f"{camera}.label_image").Eval(station_context).data
     result: GraspResult = selector.GetOutputPort("grasp_candidates").Eval(selector_context)
-    scale = 3
     pictures = {
         "grasps": draw_grasps(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), result, status.candidate_rank,
                               scale),

@@ -35,15 +35,18 @@ from diagrams.task_run import RunOptions
 from stations.hardware import HardwareParams
 from stations.scenario import ScenarioError, load_scenario, scenario_file
 
-TASKS = ("washer-loading", "ironing", "bin-picking", "unfolding", "contour-tracing")
+TASKS = ("washer-loading", "ironing", "bin-picking", "unfolding", "contour-tracing",
+         "collar-grasp")
 # The scenario a task runs when no --scenario-name is given (else "default").
-DEFAULT_SCENARIOS = {"ironing": "wrinkled"}
+DEFAULT_SCENARIOS = {"ironing": "wrinkled", "collar-grasp": "grasp"}
+# The bundled scenario file of a task, where it is not the task's own name.
+SCENARIO_FILES = {"collar-grasp": "collars"}
 TASK_MODULES = {task: "diagrams." + task.replace("-", "_") for task in TASKS}
 # Task-specific options: name → (argparse kwargs); each task reads the ones it knows.
 TASK_OPTIONS: dict[str, dict] = {
     "method": {"help": "bin-picking: grasp method(s), comma-separated "
                        "(entropy,mgac,wrinkledness); washer-loading: one of them "
-                       "(default entropy)"},
+                       "(default entropy); collar-grasp: collar (default) or a baseline"},
     "shape": {"help": "contour-tracing: cloth shape (triangle, rectangle, circle)"},
     "varsigma": {"type": int, "help": "contour-tracing: ς of eq. 4 in pixels (50 or 200)"},
     "garment": {"help": "unfolding: garment (towel, tshirt, trousers, polo, skirt)"},
@@ -173,7 +176,8 @@ def run_task(args: argparse.Namespace) -> dict:
     if args.episodes < 1:
         raise UsageError(f"--episodes {args.episodes}: must be at least 1")
     scenario = load_scenario(
-        filename=args.scenario_file or scenario_file(args.task),
+        filename=args.scenario_file or scenario_file(SCENARIO_FILES.get(args.task,
+                                                                        args.task)),
         scenario_name=args.scenario_name or DEFAULT_SCENARIOS.get(args.task, "default"),
         scenario_text=args.scenario_text,
     )

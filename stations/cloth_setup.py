@@ -7,6 +7,8 @@
 * ``table``: laid flat on the table with ``folds`` folds (``lay_flat``), centred on the
   table's ``garment_center`` frame if the scenario adds one (an ``add_frame`` directive),
   else on its ``top_center``;
+* ``crumpled``: dropped crumpled onto the table and settled (``drop_on_table``, as the
+  collar dataset's drops; several garments pile up), around the table's ``top_center``;
 * ``board``: flat on the ironing board with ``wrinkles`` ridges (``wrinkled_on_board``);
 * ``hanging``: held by one corner in the closed ``gripper`` (``hang_by_corner``);
 * ``drum``: dropped inside the washer's drum and settled (``drop_into_drum``);
@@ -45,6 +47,7 @@ from systems.cloth.scene_graph_colliders import colliders_from_scene_graph
 from systems.cloth.scenes import (
     Scene,
     drop_into_basket,
+    drop_on_table,
     hang_by_corner,
     lay_flat,
     wrinkled_on_board,
@@ -186,6 +189,9 @@ def _generate_scene(scenario: Scenario, plant: MultibodyPlant, colliders: Collid
         hi = _frame_pose(plant, context, "basket", "rim_inner_max").translation()
         return drop_into_basket(specs, colliders, X_WS, 0.5 * (lo + hi), np.abs(hi - lo)[:2],
                                 seed=seed)
+    if first.placement == "crumpled":
+        top = _frame_pose(plant, context, "table", "top_center").translation()
+        return drop_on_table(specs, colliders, X_WS, float(top[2]), top[:2], seed=seed)
     if len(specs) != 1:
         raise ValueError(f"garments: placement '{first.placement}' takes one garment")
     if first.placement == "table":

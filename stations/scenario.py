@@ -56,7 +56,7 @@ class DepthNoiseConfig:
     enabled: bool = True
 
 
-PLACEMENTS = ("basket", "table", "board", "hanging", "drum", "door_rim", "floor")
+PLACEMENTS = ("basket", "table", "crumpled", "board", "hanging", "drum", "door_rim", "floor")
 
 
 @dc.dataclass
@@ -64,7 +64,8 @@ class GarmentConfig:
     """Garments of the scenario's cloth scene (see ``stations.cloth_setup``).
 
     ``kind`` names a garment of ``systems.cloth.garments.GARMENTS``; ``placement`` is one of
-    ``PLACEMENTS``: ``basket``, ``table``, ``board``, ``hanging`` (held by a gripper's
+    ``PLACEMENTS``: ``basket``, ``table`` (laid flat), ``crumpled`` (dropped crumpled onto
+    the table; several garments pile up), ``board``, ``hanging`` (held by a gripper's
     corner), or around the washer (one garment, the outcomes of a loading attempt for the
     inspections): ``drum`` (fully inside the drum), ``door_rim`` (hanging over the door's
     lower lip, part inside and part outside) and ``floor`` (fallen on the floor in front of
@@ -121,6 +122,9 @@ class Scenario:
     depth_noise: dict[str, DepthNoiseConfig] = dc.field(default_factory=dict)
     garments: list[GarmentConfig] = dc.field(default_factory=list)
     cloth_pinch: dict[str, ClothPinchConfig] = dc.field(default_factory=dict)  # per gripper
+    # The collar detector's model file (`laundry train collars`) that GraspSelector's
+    # method "collar" loads in the tasks that grasp by the collar (collar-grasp).
+    collar_model: str = ""
     cloth_time_step: float = 0.01  # s, period of the cloth model's update
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 

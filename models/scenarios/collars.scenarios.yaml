@@ -77,6 +77,46 @@ ideal_depth:
   depth_noise:
     table_camera: {sensor: asus_xtion, enabled: false}
 
+# The collar grasp (`laundry run collar-grasp`, Fig. 1: the robot grasping the detected
+# collar): the blue polo dropped crumpled on the table, grasped by the collar detector's
+# choice (the model file of `laundry train collars` in `collar_model`).
+grasp:
+  <<: *default
+  simulation_duration: 20.0
+  directives:
+    - add_model: {name: floor, file: package://laundry_station/scene/floor.sdf}
+    - add_weld: {parent: world, child: floor::__model__}
+    - add_model: {name: pedestal, file: package://laundry_station/scene/pedestal.sdf}
+    - add_weld: {parent: world, child: pedestal::__model__}
+    # The family's longer arm (as unfolding.scenarios.yaml): the A0509 reaches straight down
+    # to the table only within 0.70 m of its base axis, and over a pile on the table's far
+    # half not at all; the A0912 reaches straight down from 0.05 to 1.0 m.
+    - add_model:
+        name: arm
+        file: package://laundry_station/arm/cobot_a0912.sdf
+        default_joint_positions:
+          joint1: [0.0]
+          joint2: [-0.6]
+          joint3: [2.3]
+          joint4: [0.0]
+          joint5: [1.45]
+          joint6: [0.0]
+    - add_weld: {parent: pedestal::top_center, child: arm::base_link}
+    - add_model: {name: gripper, file: package://laundry_station/grippers/parallel_gripper.sdf}
+    - add_weld: {parent: arm::flange, child: gripper::mount}
+    - add_model: {name: table, file: package://laundry_station/scene/table.sdf}
+    - add_weld:
+        parent: world
+        child: table::__model__
+        X_PC: {translation: [0.56, 0.0, 0.0], rotation: !Rpy {deg: [0, 0, 90]}}
+    - add_collision_filter_group:
+        name: arm_and_gripper
+        members: [arm::base_link, arm::link1, arm::link2, arm::link3, arm::link4, arm::link5, arm::link6, gripper::body, gripper::left_finger, gripper::right_finger]
+        ignored_collision_filter_groups: [arm_and_gripper]
+  garments:
+    - {kind: polo, placement: crumpled}
+  collar_model: out/collar_model.npz
+
 # Several garments in one station: the station's only multi-garment placement is `basket`,
 # so a laundry basket stands on the floor under the table top (out of the camera's view)
 # and the station's cloth starts in it; the dataset generator then drops the garments onto
