@@ -177,6 +177,9 @@ def segment_cloth(rgb: ArrayLike, depth: ArrayLike, intrinsics: CameraIntrinsics
     foot = (flat[ok] - plane.point) @ to_plane  # the vertical projection's in-plane coords
     inside[ok] = -(foot @ hull.equations[:, :2].T + hull.equations[:, 2]).max(axis=1)
     region = (inside >= p.edge_margin_m).reshape(H, W)
+    if not region.any():
+        return _empty((H, W), f"no table: nothing in view lies {p.edge_margin_m} m inside "
+                      "the table's edge", height=height)
     lab = lab_image(rgb)
     border = inliers[inside[inliers] < p.border_band_m]
     rows, cols = np.divmod(border if len(border) >= 10 else inliers, W)

@@ -78,6 +78,8 @@ def test_no_depth_and_no_table_are_named():
     side = X_WC.copy()
     side[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # looking sideways: the plane is a wall
     assert segment_cloth(rgb, depth, K, side).reason.startswith("no table")
+    narrow = segment_cloth(rgb, depth, K, X_WC, ClothMaskParams(edge_margin_m=5.0))
+    assert narrow.empty and "inside the table's edge" in narrow.reason
 
 
 def test_malformed_inputs_are_named():
