@@ -51,6 +51,7 @@ from systems.camera import CameraIntrinsics
 from systems.cloth.mesh import Part
 from systems.grasp import GraspSelector
 from systems.grasp.types import COLLAR_METHOD, METHODS
+from systems.inspection.projection import project
 from systems.planning.pick_plan import PickParams
 
 CAMERA = "table_camera"
@@ -168,12 +169,12 @@ def draw_collar_truth(grasps_png: Path, scenario: Scenario, collar_W: np.ndarray
     plant = make_planning_model(scenario).plant()
     X_CW = camera_pose_in_world(plant, plant.CreateDefaultContext(), config).inverse()
     p_C = np.asarray(collar_W, float) @ X_CW.rotation().matrix().T + X_CW.translation()
+    p_C = p_C[p_C[:, 2] > 0]
     picture = cv2.imread(str(grasps_png))
     if picture is None:
         raise ValueError(f"{grasps_png}: missing selection picture")
     overlay = picture.copy()
-    for x, y, z in p_C[p_C[:, 2] > 0]:
-        u, v = k.fx * x / z + k.cx, k.fy * y / z + k.cy
+    for (v, u), z in zip(project(k, p_C), p_C[:, 2], strict=True):
         radius = max(1, round(k.fx * ON_COLLAR_M / z))
         cv2.circle(overlay, (round(u), round(v)), radius, (200, 0, 200), 1, cv2.LINE_AA)
         cv2.circle(picture, (round(u), round(v)), 2, (200, 0, 200), -1)
@@ -186,19 +187,13 @@ def draw_collar_truth(grasps_png: Path, scenario: Scenario, collar_W: np.ndarray
 
 
 def summarize(outcomes: list[CollarGraspOutcome]) -> dict:
-    """Rates over the episodes (of those with a polo; attempted or not)."""
+    """Counts and rates over the episodes (attempted or not)."""
     n = len(outcomes)
-
-    def rate(key: str) -> float | None:
-        values = [getattr(o, key) if key != "lifted" else o.pick.success for o in outcomes]
-        return round(sum(bool(v) for v in values) / n, 4) if n else None
-
+    counts = {"on_collar": sum(bool(o.on_collar) for o in outcomes),
+              "collar_held": sum(bool(o.collar_held) for o in outcomes),
+              "lifted": sum(bool(o.pick.success) for o in outcomes)}
     return {"episodes_run": n, "attempted": sum(o.pick.attempted for o in outcomes),
-            "on_collar": sum(bool(o.on_collar) for o in outcomes),
-            "collar_held": sum(bool(o.collar_held) for o in outcomes),
-            "lifted": sum(bool(o.pick.success) for o in outcomes),
-            "on_collar_rate": rate("on_collar"), "collar_held_rate": rate("collar_held"),
-            "lifted_rate": rate("lifted"),
+            **counts, **{f"{k}_rate": round(v / n, 4) if n else None for k, v in counts.items()},
             "mean_selection_time_s": round(float(np.mean(
                 [o.pick.selection_time_s for o in outcomes])), 4) if n else None}
 

@@ -158,11 +158,12 @@ def perceive_collar(model_path: Path, rgb_path: Path, depth_path: Path, out: Pat
         if m is None or m.shape != (H, W):
             raise ValueError(f"{mask_path}: expected a {W}×{H} grey mask on the depth grid")
         mask = m > 0
-    elif detector.model.info.get("cloth_mask"):
-        from systems.collar.cloth_mask import segment_cloth
+    else:
+        from systems.collar.cloth_mask import mask_the_model_needs
 
-        cloth = segment_cloth(rgb, depth, K, X_WC)  # an empty mask gives no detection
-        mask, segmentation_note = cloth.mask, cloth.reason
+        cloth = mask_the_model_needs(detector.model.info, rgb, depth, K, X_WC)
+        if cloth is not None:  # an empty mask gives no detection
+            mask, segmentation_note = cloth.mask, cloth.reason
     result = detector.detect_with_maps(rgb, depth, mask=mask, intrinsics=K, X_WC=X_WC,
                                        refine=refine)
     pairs = detection_candidates(result.detections, X_WC)

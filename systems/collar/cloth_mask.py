@@ -221,4 +221,15 @@ def segment_cloth(rgb: ArrayLike, depth: ArrayLike, intrinsics: CameraIntrinsics
     return ClothMask(mask, region, table_lab, height, "")
 
 
-__all__ = ["ClothMask", "ClothMaskParams", "color_distance", "lab_image", "segment_cloth"]
+def mask_the_model_needs(model_info: dict, rgb: ArrayLike, depth: ArrayLike,
+                         intrinsics: CameraIntrinsics, X_WC: object) -> ClothMask | None:
+    """The segmented cloth mask for a collar model trained on cloth masks
+    (``model_info["cloth_mask"]``, ``laundry train collars --cloth-mask``), else None: such a
+    model needs the mask the paper assumes at detection too."""
+    if not model_info.get("cloth_mask"):
+        return None
+    return segment_cloth(rgb, depth, intrinsics, X_WC)
+
+
+__all__ = ["ClothMask", "ClothMaskParams", "color_distance", "lab_image",
+           "mask_the_model_needs", "segment_cloth"]

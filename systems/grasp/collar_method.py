@@ -120,18 +120,18 @@ def select_grasps_collar(
         return GraspResult.empty(METHOD, STATUS_EMPTY_INPUT, "no valid depth", maps,
                                  {"total": time.perf_counter() - t0})
     segmentation_s = 0.0
-    if mask is None and detector.model.info.get("cloth_mask"):
-        from systems.collar.cloth_mask import segment_cloth
+    if mask is None:
+        from systems.collar.cloth_mask import mask_the_model_needs
 
         t1 = time.perf_counter()
-        cloth = segment_cloth(rgb, z, intrinsics, X)
+        cloth = mask_the_model_needs(detector.model.info, rgb, z, intrinsics, X)
         segmentation_s = time.perf_counter() - t1
-        if cloth.empty:
+        if cloth is not None and cloth.empty:
             maps = _maps(np.full((H, W), np.nan, np.float32), [])
             return GraspResult.empty(METHOD, STATUS_NO_COLLAR, f"no collar: {cloth.reason}",
                                      maps, {"segmentation": segmentation_s,
                                             "total": time.perf_counter() - t0})
-        mask = cloth.mask
+        mask = None if cloth is None else cloth.mask
     result = detector.detect_with_maps(rgb, z, mask=mask, intrinsics=intrinsics, X_WC=X,
                                        refine=refine)
     timings = {**result.timings_s, "segmentation": segmentation_s,

@@ -301,3 +301,37 @@ def test_perceive_collar_writes_result_json(views, view_model, tmp_path):
                         intrinsics_text="525,525,319.5,239.5")
     with pytest.raises(ValueError, match="--intrinsics"):
         perceive_collar(view_model, rgb_path, depth_path, out, intrinsics_text="525,525")
+
+
+def test_perceive_collar_segments_the_cloth_for_a_mask_model(views, view_model, tmp_path):
+    """A model trained on cloth masks gets the cloth segmented from the table (no --mask):
+    every grasp lies on the segmented cloth, and a bare table gives no_collar with the
+    segmentation's reason in the notes."""
+    from systems.collar import save_model
+    from systems.collar.cloth_mask import segment_cloth
+
+    model = load_model(view_model)
+    masked = save_model(tmp_path / "masked.npz",
+                        replace(model, info={**model.info, "cloth_mask": True}))
+    image, _ = views[5]
+    k = image.intrinsics
+    X = RigidTransform(image.X_WC)
+    rpy = np.degrees(X.rotation().ToRollPitchYaw().vector())
+    pose = ",".join(f"{v:.9f}" for v in [*X.translation(), *rpy])
+    mm = np.where(np.isfinite(image.depth), np.round(image.depth * 1000), 0).astype(np.uint16)
+    rgb_path, depth_path = tmp_path / "rgb.png", tmp_path / "depth.png"
+    cv2.imwrite(str(rgb_path), cv2.cvtColor(image.rgb, cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(depth_path), mm)
+    intrinsics = f"{k.fx},{k.fy},{k.cx},{k.cy}"
+    record = perceive_collar(masked, rgb_path, depth_path, tmp_path / "out",
+                             intrinsics_text=intrinsics, camera_pose_text=pose)
+    cloth = segment_cloth(image.rgb, mm / 1000.0, k, image.X_WC).mask
+    assert record["grasps"], record["reason"]
+    for g in record["grasps"]:
+        assert cloth[tuple(g["grasp_px"])]
+    cv2.imwrite(str(rgb_path), np.full_like(image.rgb, 200)[..., ::-1])
+    cv2.imwrite(str(depth_path), np.full_like(mm, round(1000 * np.nanmedian(image.depth))))
+    bare = perceive_collar(masked, rgb_path, depth_path, tmp_path / "bare",
+                           intrinsics_text=intrinsics, camera_pose_text=pose)
+    assert bare["status"] == "no_collar"
+    assert any(n.startswith("cloth segmentation: no") for n in bare["notes"])
