@@ -81,6 +81,12 @@ def table_top_z(scenario: Scenario) -> float:
     return float(top.CalcPoseInWorld(plant.CreateDefaultContext()).translation()[2])
 
 
+def first_perception_s(scenario: Scenario) -> float:
+    """When the first perception plans: ``PERCEIVE_AT_S`` after the start, and not before
+    the averager holds ``DEPTH_FRAMES`` frames."""
+    return max(PERCEIVE_AT_S, DEPTH_FRAMES / scenario.cameras[CAMERA].fps)
+
+
 def build_unfolding(scenario: Scenario, meshcat: Meshcat | None = None,
                     max_actions: int = MAX_ACTIONS, hardware: HardwareMode | None = None
                     ) -> tuple[Diagram, dict]:
@@ -108,7 +114,7 @@ def build_unfolding(scenario: Scenario, meshcat: Meshcat | None = None,
     plant = planning.plant()
     sequencer = builder.AddNamedSystem("unfold_sequencer", UnfoldSequencer(
         plant, "arm", "grasp_center", "gripper", table_top_z(scenario),
-        perceive_at_s=max(PERCEIVE_AT_S, DEPTH_FRAMES / camera.fps), settle_s=SETTLE_S,
+        perceive_at_s=first_perception_s(scenario), settle_s=SETTLE_S,
         max_actions=max_actions))
     sequencer.planning_model = planning  # keeps the plant's owner alive with the system
     builder.Connect(planner.GetOutputPort("plan"), sequencer.GetInputPort("unfold_plan"))

@@ -51,6 +51,15 @@ class UnfoldParams:
     # (threshold ≈ 2 mm) this does.
     marker_step_fraction: float = 0.75
     min_region_area_m2: float = 0.002  # ours: basins (and so regions) at least this large
+    # ours: when the strict seeds above find no region rising a layer above the rest (one
+    # basin, or basins merged into one layer), the clustering is run again with the seeds'
+    # flatness bound relaxed by these factors in turn, and the first that does is kept. A
+    # stack whose layers all slope (a double fold's flap draped over the hinge's roll) or a
+    # narrow strip of the layer beneath seeds no second basin at the strict bound. On the
+    # 100 benchmark first captures (benchmarks/unfolding_plans.py) this turned 5 of the 10
+    # folded garments seen as "already unfolded" into right plans; on their 100 flat
+    # counterparts (--flat) it made no flat garment look folded (README, Figures).
+    marker_relax_factors: tuple[float, ...] = (2.0, 4.0)
     # ours: the layer threshold. A fold lays one more layer on top: adjacent regions whose
     # border step is smaller than the threshold are one layer, and the highest region must
     # rise at least that much above the rest of the garment. It adapts to the depth noise
@@ -78,6 +87,12 @@ class UnfoldParams:
     step_band_m: float = 0.015  # ours: width of the bands whose heights measure a border step
     # --- §3.3 pick and place ---------------------------------------------------------------
     sample_spacing_m: float = 0.005  # l of eq. 2 (the paper gives no value)
+    # ours: the pick moves this far from the highest region's contour onto the flap, along
+    # the unfolding direction: the contour runs through the boundary pixels' centres, whose
+    # cloth is often the layer beneath or the flap's rounded free edge (on the benchmark
+    # captures 12 of the 17 picks off the flap had it within 5 mm). Less than the 1.5 cm
+    # that made the closing fingers pinch the layer beneath (pick_place.pick_point).
+    pick_inset_m: float = 0.005
     seed: int = 0  # ours: RANSAC and k-means seed (deterministic plans)
 
     def layer_threshold(self, plane_sigma_m: float) -> float:
@@ -99,7 +114,11 @@ class UnfoldParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"UnfoldParams.{name} must be a positive number, got {value!r}")
-        for name in ("cluster_voxel_m", "tv_weight_m", "noise_sigma_factor"):
+        if not all(isinstance(f, int | float) and math.isfinite(f) and f > 1
+                   for f in self.marker_relax_factors):
+            raise ValueError("UnfoldParams.marker_relax_factors must be numbers > 1, got "
+                             f"{self.marker_relax_factors!r}")
+        for name in ("cluster_voxel_m", "tv_weight_m", "noise_sigma_factor", "pick_inset_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"UnfoldParams.{name} must be ≥ 0, got {value!r}")

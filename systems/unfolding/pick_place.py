@@ -121,9 +121,11 @@ def unfolding_direction(paths: list[CandidatePath], tie_m: float = 1e-12,
                                     float(np.linalg.norm(paths[i].end - paths[i].start))))
 
 
-def pick_point(path: CandidatePath, region: np.ndarray) -> np.ndarray | None:
+def pick_point(path: CandidatePath, region: np.ndarray, inset_px: float = 0.0
+               ) -> np.ndarray | None:
     """Where the unfolding direction's line meets the highest region's contour, the
-    intersection furthest from the fold edge along the direction; None if it misses.
+    intersection furthest from the fold edge along the direction, moved ``inset_px`` along
+    the direction onto the region (``UnfoldParams.pick_inset_m``); None if it misses.
 
     On the contour, the flap's free edge, and not inside it: the gripper's open fingers
     straddle the edge and gather it as they close. Moved 1.5 cm onto the flap, the pick
@@ -142,7 +144,7 @@ def pick_point(path: CandidatePath, region: np.ndarray) -> np.ndarray | None:
     if t.size == 0:
         return None
     # The distance to the fold edge's midpoint along d is length − t: furthest = smallest t.
-    return path.start + float(t.min()) * d
+    return path.start + (float(t.min()) + inset_px) * d
 
 
 def place_point(pick: np.ndarray, fold_edge: np.ndarray) -> np.ndarray:

@@ -224,6 +224,42 @@ def _segment(cloud: CloudArrays, params: UnfoldParams, info: dict
     return hmap, mask, polygon, garment
 
 
+@dataclass(frozen=True)
+class _Clusters:
+    """One §3.2 clustering: ``labels``, ``n_basins`` (watershed basins before merging), D,
+    the region ``medians``, the highest region ``top``, its ``rise`` over the lowest layer
+    and the seeds' ``marker_factor``."""
+
+    labels: np.ndarray
+    n_basins: int
+    D: np.ndarray
+    medians: np.ndarray
+    top: int
+    rise: float
+    marker_factor: float
+
+
+def _cluster(H: np.ndarray, mask: np.ndarray, cell_m: float, threshold: float,
+             marker_factor: float, params: UnfoldParams) -> _Clusters:
+    """§3.2 with the seeds' flatness bound × ``marker_factor``: the watershed, the merging
+    of regions of one layer, D and the highest region."""
+    image, lo, hi = normalise_to_8bit(H, mask)
+    if hi > lo:
+        labels = watershed_regions(
+            image, mask, 255.0 / (hi - lo), cell_m, params.tv_weight_m,
+            params.gradient_radius_m, params.marker_radius_m,
+            marker_factor * min(params.marker_max_step_m, params.marker_step_fraction * threshold),
+            params.min_region_area_m2)
+        n_basins = int(labels.max())
+        labels = merge_layer_regions(H, labels, threshold, round(params.step_band_m / cell_m))
+    else:
+        labels, n_basins = mask.astype(np.int32), 1
+    D, medians = clustered_depth(H, labels)
+    top = highest_region(medians)
+    rise = layer_rise(medians, labels, top, params.min_region_area_m2 / cell_m**2)
+    return _Clusters(labels, n_basins, D, medians, top, rise, marker_factor)
+
+
 def plan_unfold(cloud, params: UnfoldParams | None = None, *, colors=None) -> UnfoldPlan:
     """Plans one unfolding action (§3) on a world-frame cloud whose ``params.up_W`` is up.
 
@@ -267,30 +303,22 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
         return UnfoldPlan(FAILED, f"segmentation: the outline simplifies to {len(polygon)} "
                           "vertices, no polygon", segmentation_image=seg_image, **common)
 
-    # §3.2 clustering
+    # §3.2 clustering, the seeds relaxed while nothing rises a layer (UnfoldParams)
     t1 = time.perf_counter()
     threshold = info["layer_threshold_m"]
-    image, lo, hi = normalise_to_8bit(H, mask)
-    levels_per_m = 255.0 / (hi - lo) if hi > lo else 0.0
-    if levels_per_m > 0:
-        labels = watershed_regions(image, mask, levels_per_m, frame.cell_m, params.tv_weight_m,
-                                   params.gradient_radius_m, params.marker_radius_m,
-                                   min(params.marker_max_step_m,
-                                       params.marker_step_fraction * threshold),
-                                   params.min_region_area_m2)
-        n_basins = int(labels.max())
-        labels = merge_layer_regions(H, labels, threshold,
-                                     round(params.step_band_m / frame.cell_m))
-    else:
-        n_basins = 1
-        labels = mask.astype(np.int32)
-    D, medians = clustered_depth(H, labels)
-    top = highest_region(medians)
+    tries = [_cluster(H, mask, frame.cell_m, threshold, 1.0, params)]
+    for factor in params.marker_relax_factors:
+        if tries[-1].rise >= threshold:
+            break
+        tries.append(_cluster(H, mask, frame.cell_m, threshold, factor, params))
+    found = tries[-1] if tries[-1].rise >= threshold else tries[0]
+    labels, D, medians, top, rise = found.labels, found.D, found.medians, found.top, found.rise
     region = labels == top
-    rise = layer_rise(medians, labels, top, params.min_region_area_m2 / frame.cell_m**2)
-    info.update(height_range_m=(lo, hi), n_basins=n_basins,
+    values = H[mask & np.isfinite(H)]
+    info.update(height_range_m=(float(values.min()), float(values.max())),
+                n_basins=found.n_basins, marker_step_factor=found.marker_factor,
                 n_regions=int(np.isfinite(medians[1:]).sum()),
-                highest_median_m=float(medians[top]), rise_m=rise,
+                highest_median_m=float(medians[top]) if top else float("nan"), rise_m=rise,
                 time_clustering_s=time.perf_counter() - t1)
     common.update(labels=labels, clustered=D, highest_label=top)
     clusters_image = clusters_picture(D, labels, top)
@@ -318,7 +346,8 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     heights = np.array([edge_height(H, mask, a, b, band_px) * float(np.linalg.norm(b - a))
                         for a, b in edges])
     chosen = unfolding_direction(paths, edge_heights=heights)
-    pick = None if chosen is None else pick_point(paths[chosen], region)
+    pick = None if chosen is None else pick_point(paths[chosen], region,
+                                                  params.pick_inset_m / frame.cell_m)
     info["time_pick_place_s"] = time.perf_counter() - t2
     if chosen is None or pick is None:
         why = ("every candidate path crosses another outline segment" if chosen is None

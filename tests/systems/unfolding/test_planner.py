@@ -33,7 +33,8 @@ def edge_plan(edge_scene):
     return plan_unfold(edge_scene.grid_W)
 
 
-def _check_unfold(scene: scenes.Scene, plan, tol_cells: float = 1.0) -> None:
+def _check_unfold(scene: scenes.Scene, plan, tol_cells: float = 1.0,
+                  pick_height_m: float = 2 * scenes.LAYER_M) -> None:
     """The issue's test: the fold edge is the folded edge, the pick point lies on the flap,
     the place point is its mirror (about that edge) within one cell, off the garment."""
     cell = plan.frame.cell_m
@@ -44,12 +45,14 @@ def _check_unfold(scene: scenes.Scene, plan, tol_cells: float = 1.0) -> None:
     assert scenes.point_line_distance(ends, scene.fold_a, scene.fold_b).max() < tol_cells * cell
     true_len = np.linalg.norm(scene.flap[1] - scene.flap[0])
     assert np.linalg.norm(ends[1] - ends[0]) > true_len - 2 * cell
-    # The pick lies on the flap (its tip: the line from the flap's centroid to the fold
-    # edge's midpoint meets the flap's contour there), up on the upper layer.
+    # The pick lies on the flap, pick_inset_m in from its tip (where the line from the
+    # flap's centroid to the fold edge's midpoint meets the flap's contour), up on the
+    # upper layer.
     pick, place = plan.pick_W[:2], plan.place_W[:2]
     assert scenes.inside(pick, scene.flap, tol=tol_cells * cell)
-    assert np.linalg.norm(pick - scene.flap[2]) < 1.5 * cell
-    assert plan.pick_W[2] == pytest.approx(2 * scenes.LAYER_M, abs=0.002)
+    inset = UnfoldParams().pick_inset_m
+    assert abs(np.linalg.norm(pick - scene.flap[2]) - inset) < 1.5 * cell
+    assert plan.pick_W[2] == pytest.approx(pick_height_m, abs=0.002)
     # The place point is the pick's mirror about the true fold edge, on the table, off the
     # garment.
     mirrored = scenes.mirror(pick, scene.fold_a, scene.fold_b)
@@ -142,6 +145,31 @@ def test_a_flat_garment_with_a_low_bump_is_still_unfolded():
     high = grid.copy()
     high[bump, 2] += scenes.LAYER_M
     assert plan_unfold(high).status == OK
+
+
+def _sloped(grid_W: np.ndarray, slope: float) -> np.ndarray:
+    """The garment's cells (above the table) raised by ``slope`` × x: a stack whose layers
+    all slope, as a flap draped over a hinge's roll does."""
+    out = grid_W.copy()
+    on = out[..., 2] > 0.5 * scenes.LAYER_M
+    out[..., 2][on] += slope * out[..., 0][on]
+    return out
+
+
+def test_sloping_layers_are_clustered_with_relaxed_seeds():
+    """On a 12 % slope no area of the flap or of the layer beneath is flat enough to seed a
+    basin at the strict bound (one basin: "already unfolded"); relaxed, the seeds find both
+    layers and the plan is the flat scene's. The sloping flat garment stays unfolded."""
+    scene = scenes.edge_flap()
+    strict = plan_unfold(_sloped(scene.grid_W, 0.12), UnfoldParams(marker_relax_factors=()))
+    assert strict.status == ALREADY_UNFOLDED and strict.info["n_basins"] == 1
+    plan = plan_unfold(_sloped(scene.grid_W, 0.12))
+    assert plan.info["marker_step_factor"] > 1
+    # The pick's height is the flap's median, raised by the slope at the flap's middle.
+    _check_unfold(scene, plan, tol_cells=1.5,
+                  pick_height_m=2 * scenes.LAYER_M + 0.12 * scene.flap[:, 0].mean())
+    flat = plan_unfold(_sloped(scenes.flat_rectangle(), 0.12))
+    assert flat.status == ALREADY_UNFOLDED
 
 
 def test_empty_table_has_no_garment():

@@ -65,16 +65,19 @@ def test_ports_and_the_plan_of_a_depth_image(scene, depth):
     expected = plan_unfold(grid_W)
     np.testing.assert_array_equal(plan.pick_W, expected.pick_W)
     np.testing.assert_array_equal(plan.place_W, expected.place_W)
-    # And it is the right answer: the fold edge on the folded edge, the pick on the flap's
-    # tip, the place its mirror (the camera's footprint is 3 mm; its cells ≈ 6 mm).
+    # And it is the right answer: the fold edge on the folded edge, the pick on the flap,
+    # pick_inset_m in from its tip, the place its mirror (the camera's footprint is 3 mm;
+    # its cells ≈ 6 mm).
     cell = plan.frame.cell_m
     ends = plan.fold_edge_W[:, :2]
     assert scenes.point_line_distance(ends, scene.fold_a, scene.fold_b).max() < 1.5 * cell
-    assert np.linalg.norm(plan.pick_W[:2] - scene.flap[2]) < 1.5 * cell
+    assert scenes.inside(plan.pick_W[:2], scene.flap, tol=cell)
+    assert abs(np.linalg.norm(plan.pick_W[:2] - scene.flap[2])
+               - UnfoldParams().pick_inset_m) < 1.5 * cell
     mirrored = scenes.mirror(plan.pick_W[:2], scene.fold_a, scene.fold_b)
     assert np.linalg.norm(plan.place_W[:2] - mirrored) < 1.5 * cell
-    # The pick seen back in the depth image: at the flap's edge (the contour of §3.3), so
-    # the flap's top, two layers up, is within a pixel of it.
+    # The pick seen back in the depth image: just inside the flap's edge (the contour of
+    # §3.3), so the flap's top, two layers up, is within a pixel of it.
     r, c = np.rint(to_image_px(plan.pick_W, X_WC, K)[0]).astype(int)
     assert np.nanmin(depth[r - 1:r + 2, c - 1:c + 2]) == pytest.approx(
         0.9 - 2 * scenes.LAYER_M, abs=0.003)
