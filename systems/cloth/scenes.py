@@ -24,6 +24,7 @@ import numpy as np
 from scipy.interpolate import LinearNDInterpolator
 from scipy.spatial import cKDTree
 
+from systems.cloth import sdf
 from systems.cloth.colliders import Colliders, signed_distance
 from systems.cloth.constraints import dihedral_angles
 from systems.cloth.folding import fold_layout
@@ -79,7 +80,9 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
              colliders: Colliders | None = None, X_WS: np.ndarray | None = None,
              settle_s: float = 1.0, dt: float = 0.01) -> Scene:
     """A garment flat on a surface at height ``surface_z_m``, folded ``folds`` times (0–2)
-    over random lines near its middle; random yaw. With ``colliders`` (the table) the cloth
+    over random lines near its middle; random yaw, turned by the least that keeps the folded
+    garment on the top face of the box it lies on when ``colliders`` hold one, or failing
+    that moved by the least (:func:`fitting_pose`). With ``colliders`` (the table) the cloth
     then settles for ``settle_s`` under gravity, with self-collision when folded: a fold
     laid as a sharp crease does not stay exactly where it was laid (a light knit's flap
     slides and rolls: one particle in twenty moves more than 13 cm in its first 0.25 s), so
@@ -111,10 +114,13 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
         layers[lifted] += 1
         lifted_by_fold.append(lifted)
     yaw = rng.uniform(-np.pi, np.pi)
-    R = rotation_2d(yaw)
     centre = np.asarray(center_xy_m, dtype=float)
     offset = 0.5 * (xy.min(0) + xy.max(0))
-    world_xy = (xy - offset) @ R.T + centre
+    support = None if colliders is None else supporting_box(
+        colliders, X_WS, np.array([*centre, surface_z_m]))
+    if support is not None:
+        yaw, centre = fitting_pose(xy - offset, centre, support, yaw)
+    world_xy = (xy - offset) @ rotation_2d(yaw).T + centre
     base = surface_z_m + 0.5 * model.thickness
     state = ClothState.at_rest(model, np.column_stack([world_xy, base + z]))
     if colliders is not None:
@@ -126,6 +132,49 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
           "flap_shares": [float(lifted.mean()) for lifted in lifted_by_fold],
           "layers": layers, "yaw_rad": yaw, "collar_indices": collar_indices(model)}
     return Scene(model, state, params, gt)
+
+
+def supporting_box(colliders: Colliders, X_WS: np.ndarray, point_W: np.ndarray,
+                   tol_m: float = 2e-3) -> tuple[np.ndarray, np.ndarray] | None:
+    """The box collider whose upward top face ``point_W`` lies on (a table top): its pose
+    X_WS (4, 4) and half sizes (3,); None when no box's top face holds the point."""
+    for k in range(len(colliders.names)):
+        if colliders.kind[k] != sdf.BOX:
+            continue
+        X, half = X_WS[k], colliders.params[k][:3]
+        p = (point_W - X[:3, 3]) @ X[:3, :3]
+        if (X[2, 2] > 0.99 and abs(p[2] - half[2]) <= tol_m and abs(p[0]) <= half[0]
+                and abs(p[1]) <= half[1]):
+            return X, half
+    return None
+
+
+def fitting_pose(xy: np.ndarray, centre_xy: np.ndarray, support: tuple[np.ndarray, np.ndarray],
+                 yaw: float, margin_m: float = 0.02, step_rad: float = np.pi / 36
+                 ) -> tuple[float, np.ndarray]:
+    """Where to lay the layout ``xy`` (N, 2, centred) on the support's top face so that it
+    lies at least ``margin_m`` inside its edges (a garment laid on a table does not hang
+    over them): (yaw, centre). The yaw nearest to ``yaw``, in steps of ``step_rad`` either
+    way, at which it fits at ``centre_xy``; failing that, the nearest at which it fits
+    moved the least; failing that (too large for the face), ``yaw`` at ``centre_xy``."""
+    X, half = support
+    inner = half[:2] - margin_m
+    axes = X[:2, :2]  # the top face's axes in the plane (the box stands upright)
+    c_local = (np.asarray(centre_xy, float) - X[:2, 3]) @ axes
+    turns = [0] + [s * k for k in range(1, round(np.pi / step_rad) + 1) for s in (1, -1)]
+    shifted = None
+    for a in (yaw + k * step_rad for k in turns):
+        local = xy @ rotation_2d(a).T @ axes + c_local
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        if np.all(hi - lo > 2 * inner):
+            continue
+        if np.all(hi - lo <= 2 * inner):
+            move = np.maximum(0.0, -inner - lo) - np.maximum(0.0, hi - inner)
+            if not move.any():
+                return a, np.asarray(centre_xy, float)
+            if shifted is None:
+                shifted = (a, np.asarray(centre_xy, float) + axes @ move)
+    return shifted if shifted is not None else (yaw, np.asarray(centre_xy, float))
 
 
 def hinge_segment(model: ClothModel, positions: np.ndarray, lifted: np.ndarray,

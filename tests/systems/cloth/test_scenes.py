@@ -169,3 +169,27 @@ def test_the_fold_edge_is_where_the_cloth_turns_over_not_the_material_line():
     material = 0.5 * (laid.state.positions[d.i[cross]] + laid.state.positions[d.j[cross]])
     assert np.median(np.abs((material[:, :2] - edge[0, :2]) @ n)) > 0.03
     assert np.all(np.abs((moved[:, :2] - edge[0, :2]) @ n) < 0.01)
+
+
+def test_lay_flat_keeps_the_garment_on_the_table():
+    """Trousers a metre long, 12 cm off the middle of a table 0.8 m deep: laid at the yaw
+    their seed draws, some hang over its edge; on the table (colliders) each is turned (or
+    failing that moved) until it lies 2 cm inside the top face's edges. A towel that fits
+    keeps its drawn yaw and place."""
+    colliders, X_WS = build(floor() + table())
+    centre = (0.0, -0.12)
+    overhung = 0
+    for seed in range(4):
+        free = lay_flat(GARMENTS["trousers"], TABLE_TOP_Z, centre, folds=1, seed=seed)
+        xy = free.state.positions[:, :2]
+        overhung += bool(np.any(np.abs(xy[:, 0]) > 0.58) or np.any(np.abs(xy[:, 1]) > 0.38))
+        on = lay_flat(GARMENTS["trousers"], TABLE_TOP_Z, centre, folds=1, seed=seed,
+                      colliders=colliders, X_WS=X_WS, settle_s=0.0)
+        xy = on.state.positions[:, :2]
+        assert np.abs(xy[:, 0]).max() <= 0.58 + 1e-9 and np.abs(xy[:, 1]).max() <= 0.38 + 1e-9
+        np.testing.assert_array_equal(on.ground_truth["layers"], free.ground_truth["layers"])
+    assert overhung >= 1
+    towel = [lay_flat(GARMENTS["towel"], TABLE_TOP_Z, (0.0, 0.0), folds=1, seed=3, **kw)
+             for kw in ({}, {"colliders": colliders, "X_WS": X_WS, "settle_s": 0.0})]
+    assert towel[0].ground_truth["yaw_rad"] == towel[1].ground_truth["yaw_rad"]
+    np.testing.assert_array_equal(towel[0].state.positions, towel[1].state.positions)
