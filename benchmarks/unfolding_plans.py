@@ -19,6 +19,11 @@ change to the planner is measured on all 100 trials in a few minutes:
 
     .venv/bin/python benchmarks/unfolding_plans.py captures --dir out/unfolding_captures
     .venv/bin/python benchmarks/unfolding_plans.py plans --dir out/unfolding_captures
+    .venv/bin/python benchmarks/unfolding_plans.py captures --flat --dir out/unfolding_flat
+    .venv/bin/python benchmarks/unfolding_plans.py plans --flat --dir out/unfolding_flat
+
+``--params`` takes ``UnfoldParams`` overrides as JSON (an A/B of a planner change on the same
+captures), ``--file-tag`` keeps its results apart.
 """
 
 from __future__ import annotations
@@ -132,14 +137,15 @@ def captures(directory: Path, start: int, count: int | None, flat: bool) -> None
               f"({time.perf_counter() - t0:.0f} s)", flush=True)
 
 
-def plans(directory: Path, out: Path, pictures: bool, flat: bool) -> dict:
+def plans(directory: Path, out: Path, pictures: bool, flat: bool,
+          params: UnfoldParams | None = None) -> dict:
     records = []
     for name, seed, folds in trials(flat):
         path = directory / f"{name}_{seed}.npz"
         if not path.exists():
             continue
         cap = load_capture(path)
-        plan = plan_capture(cap)
+        plan = plan_capture(cap, params)
         truth = {"layers": cap["layers"], "fold_edges_W": list(cap["fold_edges_W"])}
         stages = score_stages(plan, cap["positions"], cap["triangles"], truth)
         share = float(cap["flap_share"])
@@ -172,6 +178,7 @@ def plans(directory: Path, out: Path, pictures: bool, flat: bool) -> dict:
         print(json.dumps({k: v for k, v in figures.items() if k != "trials"}, indent=1))
         return figures
     figures = {
+        "params": {k: v for k, v in vars(params or UnfoldParams()).items()},
         "all": rates(records),
         "single_fold": rates([r for r in records if r["folds"] == 1]),
         "double_fold": rates([r for r in records if r["folds"] == 2]),
@@ -200,11 +207,21 @@ def main() -> None:
     p.add_argument("--dir", type=Path, required=True)
     p.add_argument("--no-pictures", action="store_true")
     p.add_argument("--flat", action="store_true", help="captures made with captures --flat")
+    p.add_argument("--params", default="{}",
+                   help='UnfoldParams overrides as JSON, e.g. \'{"pick_inset_m": 0}\'')
+    p.add_argument("--file-tag", default="", help="appended to the results' file name")
     args = parser.parse_args()
     if args.command == "captures":
         captures(args.dir, args.start, args.count, args.flat)
     else:
-        plans(args.dir, RESULTS / "unfolding_plans.json", not args.no_pictures, args.flat)
+        try:
+            overrides = json.loads(args.params)
+            params = UnfoldParams(**{k: tuple(v) if isinstance(v, list) else v
+                                     for k, v in overrides.items()})
+        except (json.JSONDecodeError, TypeError, ValueError) as e:
+            parser.error(f"--params: {e}")
+        plans(args.dir, RESULTS / f"unfolding_plans{args.file_tag}.json", not args.no_pictures,
+              args.flat, params)
 
 
 if __name__ == "__main__":

@@ -49,12 +49,18 @@ class PlaceParams:
         grasp_depth_m=0.0, lift_height_m=0.12, hold_s=0.0, open_width_m=0.08))
     place_height_m: float = 0.02  # fingertips above the table when the gripper opens
     release_s: float = 0.6
+    # The gripper opens only this far to let go (wider than the cloth's release width,
+    # ``ClothGripper.open_above_m`` 18 mm): opened to the pick's 8 cm, the finger on the
+    # fold's side pushed into the turned layer it lay against, and the rising fingers then
+    # carried that layer up by friction and swept it toward the arm (towel seed 3001: the
+    # whole towel dragged 28 cm, coverage 0.63 → 0.40).
+    release_width_m: float = 0.03
     clear_m: float = 0.04  # straight up after opening, before drawing back
     retreat_m: float = 0.15
     max_place_tilt_deg: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("place_height_m", "release_s", "clear_m", "retreat_m",
+        for name in ("place_height_m", "release_s", "release_width_m", "clear_m", "retreat_m",
                      "max_place_tilt_deg"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"PlaceParams.{name} must be > 0, got {getattr(self, name)}")
@@ -127,7 +133,7 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
     back = -R[:, 1] * params.retreat_m / np.sqrt(2.0)
     p_up = p_clear + back + np.array([0.0, 0.0, params.retreat_m / np.sqrt(2.0)])
     step = pick.cartesian_step_m
-    closed, open_ = pick.closed_width_m, pick.open_width_m
+    closed, open_ = pick.closed_width_m, params.release_width_m
 
     tilt = float(np.radians(params.max_place_tilt_deg))
 

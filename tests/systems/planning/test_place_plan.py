@@ -6,6 +6,7 @@ import pytest
 from diagrams.unfolding import table_top_z
 from stations.planning_model import make_planning_model
 from stations.scenario import load_scenario, scenario_file
+from systems.cloth.cloth_system import ClothGripper
 from systems.planning.place_plan import (
     PlaceParams,
     fold_over_points,
@@ -59,7 +60,11 @@ def test_pick_and_place_goes_down_at_the_pick_turns_the_layer_over_and_releases(
     assert np.allclose(at_place[:2], place[:2], atol=2e-3)
     assert at_place[2] == pytest.approx(table_z + params.place_height_m + tip, abs=2e-3)
     assert plan.width_knots_m[close] == params.pick.closed_width_m
-    assert plan.width_knots_m[release] == params.pick.open_width_m
+    # It opens just wide enough to let go (the cloth's pinch releases above 18 mm), not to
+    # the pick's width: a finger opening wide pushes into the layer it turned over.
+    release_at = ClothGripper.__dataclass_fields__["open_above_m"].default
+    assert release_at < plan.width_knots_m[release] == params.release_width_m
+    assert params.release_width_m < 0.5 * params.pick.open_width_m
     assert plan.phase_of_knot[-1] == "retreat"
     # Closed, the hand turns the layer over the fold line (the perpendicular bisector of
     # pick → place): measured from the height of the close, no point of its path is farther
