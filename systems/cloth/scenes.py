@@ -80,13 +80,14 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
              colliders: Colliders | None = None, X_WS: np.ndarray | None = None,
              settle_s: float = 1.0, dt: float = 0.01) -> Scene:
     """A garment flat on a surface at height ``surface_z_m``, folded ``folds`` times (0–2)
-    over random lines near its middle; random yaw, turned by the least that keeps the folded
-    garment on the top face of the box it lies on when ``colliders`` hold one, or failing
-    that moved by the least (:func:`fitting_pose`). With ``colliders`` (the table) the cloth
-    then settles for ``settle_s`` under gravity, with self-collision when folded: a fold
-    laid as a sharp crease does not stay exactly where it was laid (a light knit's flap
-    slides and rolls: one particle in twenty moves more than 13 cm in its first 0.25 s), so
-    the ground truth describes the settled cloth that a camera will see.
+    over random lines near its middle; random yaw, turned by the least that keeps the
+    garment, folded and spread out again, on the top face of the box it lies on when
+    ``colliders`` hold one, or failing that moved by the least (:func:`fitting_pose`): an
+    unfolding that spreads it should not hang it over the table's edge. With ``colliders``
+    (the table) the cloth then settles for ``settle_s`` under gravity, with self-collision
+    when folded: a fold laid as a sharp crease does not stay exactly where it was laid (a
+    light knit's flap slides and rolls: one particle in twenty moves more than 13 cm in its
+    first 0.25 s), so the ground truth describes the settled cloth that a camera will see.
 
     Ground truth: ``fold_edges_W`` (list of (2, 3) segments along each fold's hinge:
     :func:`hinge_segment`), ``flap_shares`` (per fold, the share of the garment's particles
@@ -101,6 +102,7 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     model = build_model([garment])
     r = fold_radius(model, params)
     xy, z = flat_layout(model, r)
+    spread_xy = xy.copy()
     layers = np.zeros(model.n_particles, dtype=np.int64)
     lifted_by_fold = []
     angle = rng.uniform(-0.25, 0.25) + (0.5 * np.pi if rng.uniform() < 0.5 else 0.0)
@@ -118,8 +120,8 @@ def lay_flat(garment: GarmentSpec, surface_z_m: float, center_xy_m: Sequence[flo
     offset = 0.5 * (xy.min(0) + xy.max(0))
     support = None if colliders is None else supporting_box(
         colliders, X_WS, np.array([*centre, surface_z_m]))
-    if support is not None:
-        yaw, centre = fitting_pose(xy - offset, centre, support, yaw)
+    if support is not None:  # the garment fits folded, and unfolded again
+        yaw, centre = fitting_pose(np.vstack([xy, spread_xy]) - offset, centre, support, yaw)
     world_xy = (xy - offset) @ rotation_2d(yaw).T + centre
     base = surface_z_m + 0.5 * model.thickness
     state = ClothState.at_rest(model, np.column_stack([world_xy, base + z]))

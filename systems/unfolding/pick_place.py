@@ -127,12 +127,12 @@ def pick_point(path: CandidatePath, region: np.ndarray, inset_px: float = 0.0
     intersection furthest from the fold edge along the direction, moved ``inset_px`` along
     the direction onto the region (``UnfoldParams.pick_inset_m``); None if it misses.
 
-    On the contour, the flap's free edge, and not inside it: the gripper's open fingers
-    straddle the edge and gather it as they close. Moved 1.5 cm onto the flap, the pick
-    lies on the flap more surely, but the closing fingers then pinch the layer beneath
-    too and the turn drags the whole garment (measured, single folds: towel seed 3001,
-    coverage 0.69 instead of 1.00 after three actions; trousers seed 3000, 0.23 instead
-    of 0.66 after two)."""
+    At the flap's free edge, a few millimetres in: the contour runs through the region's
+    boundary pixels, and the gripper's open fingers straddle the edge and gather it as they
+    close. Moved 1.5 cm onto the flap, the pick lies on the flap more surely, but the
+    closing fingers then pinch the layer beneath too and the turn drags the whole garment
+    (measured, single folds: towel seed 3001, coverage 0.69 instead of 1.00 after three
+    actions; trousers seed 3000, 0.23 instead of 0.66 after two)."""
     contour = outer_contour(region_part(region))
     if len(contour) < 2:
         return None

@@ -171,11 +171,23 @@ def test_the_fold_edge_is_where_the_cloth_turns_over_not_the_material_line():
     assert np.all(np.abs((moved[:, :2] - edge[0, :2]) @ n) < 0.01)
 
 
+def _rigid_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(2, 3) [R | t] of the rotation and translation taking points a onto b (Kabsch)."""
+    ca, cb = a.mean(0), b.mean(0)
+    u, _, vt = np.linalg.svd((a - ca).T @ (b - cb))
+    R = (u @ vt).T
+    if np.linalg.det(R) < 0:
+        vt[-1] *= -1
+        R = (u @ vt).T
+    return np.column_stack([R, cb - ca @ R.T])
+
+
 def test_lay_flat_keeps_the_garment_on_the_table():
     """Trousers a metre long, 12 cm off the middle of a table 0.8 m deep: laid at the yaw
     their seed draws, some hang over its edge; on the table (colliders) each is turned (or
-    failing that moved) until it lies 2 cm inside the top face's edges. A towel that fits
-    keeps its drawn yaw and place."""
+    failing that moved) until it lies 2 cm inside the top face's edges, and would still
+    when unfolded (the spread garment turned and moved likewise). A small cloth, which fits
+    at any yaw, keeps its drawn yaw and place."""
     colliders, X_WS = build(floor() + table())
     centre = (0.0, -0.12)
     overhung = 0
@@ -186,10 +198,18 @@ def test_lay_flat_keeps_the_garment_on_the_table():
         on = lay_flat(GARMENTS["trousers"], TABLE_TOP_Z, centre, folds=1, seed=seed,
                       colliders=colliders, X_WS=X_WS, settle_s=0.0)
         xy = on.state.positions[:, :2]
-        assert np.abs(xy[:, 0]).max() <= 0.58 + 1e-9 and np.abs(xy[:, 1]).max() <= 0.38 + 1e-9
+        # Spread out again: the cloth that was never folded over lies where the flat
+        # pattern does, so the rigid motion from the pattern to the table is theirs.
+        still = on.ground_truth["layers"] == 0
+        uv = on.model.mesh.uv
+        motion = _rigid_2d(uv[still], xy[still])
+        spread = uv @ motion[:, :2].T + motion[:, 2]
+        np.testing.assert_allclose(spread[still], xy[still], atol=1e-6)
+        for p in (xy, spread):
+            assert np.abs(p[:, 0]).max() <= 0.58 + 1e-6 and np.abs(p[:, 1]).max() <= 0.38 + 1e-6
         np.testing.assert_array_equal(on.ground_truth["layers"], free.ground_truth["layers"])
     assert overhung >= 1
-    towel = [lay_flat(GARMENTS["towel"], TABLE_TOP_Z, (0.0, 0.0), folds=1, seed=3, **kw)
+    small = [lay_flat(GARMENTS["osawa_rectangle"], TABLE_TOP_Z, (0.0, 0.0), folds=1, seed=3, **kw)
              for kw in ({}, {"colliders": colliders, "X_WS": X_WS, "settle_s": 0.0})]
-    assert towel[0].ground_truth["yaw_rad"] == towel[1].ground_truth["yaw_rad"]
-    np.testing.assert_array_equal(towel[0].state.positions, towel[1].state.positions)
+    assert small[0].ground_truth["yaw_rad"] == small[1].ground_truth["yaw_rad"]
+    np.testing.assert_array_equal(small[0].state.positions, small[1].state.positions)
