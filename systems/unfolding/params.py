@@ -56,8 +56,8 @@ class UnfoldParams:
     # flatness bound relaxed by these factors in turn, and the first that does is kept. A
     # stack whose layers all slope (a double fold's flap draped over the hinge's roll) or a
     # narrow strip of the layer beneath seeds no second basin at the strict bound. On the
-    # 100 benchmark first captures (benchmarks/unfolding_plans.py), 9 of the 10 folded
-    # garments the strict seeds saw as flat are planned with it, and none of their 100 flat
+    # 100 benchmark first captures (benchmarks/unfolding_plans.py), 6 of the 8 folded
+    # garments the strict seeds see as flat are planned with it, and none of their 100 flat
     # counterparts (--flat) is seen as folded (README, Figures).
     marker_relax_factors: tuple[float, ...] = (2.0, 4.0)
     # ours: the layer threshold. A fold lays one more layer on top: adjacent regions whose
