@@ -157,6 +157,10 @@ def plans(directory: Path, out: Path, pictures: bool, flat: bool,
             write_pictures(plan, directory / "pictures", prefix=f"{name}_{seed}_")
         print(f"{name} {seed} x{folds}: {plan.status:16s} {stages}", flush=True)
 
+    if not records:
+        raise SystemExit(f"unfolding_plans: no captures in {directory} (make them with "
+                         f"captures --dir {directory}{' --flat' if flat else ''})")
+
     def rates(rows: list[dict]) -> dict:
         n = len(rows)
         return {"trials": n, **{k: round(sum(r["stages"][k] for r in rows) / n, 4) if n
