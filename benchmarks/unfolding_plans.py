@@ -52,10 +52,13 @@ from diagrams.unfolding import (  # noqa: E402
 )
 from stations.scenario import load_scenario, scenario_file  # noqa: E402
 from systems.camera import CameraIntrinsics  # noqa: E402
-from systems.grasp.cloud import depth_to_points  # noqa: E402
 from systems.unfolding.params import UnfoldParams  # noqa: E402
 from systems.unfolding.pictures import write_pictures  # noqa: E402
-from systems.unfolding.planner import ALREADY_UNFOLDED, UnfoldPlan, plan_unfold  # noqa: E402
+from systems.unfolding.planner import (  # noqa: E402
+    ALREADY_UNFOLDED,
+    UnfoldPlan,
+    plan_unfold_depth,
+)
 
 RESULTS = Path(__file__).resolve().parent / "results"
 STAGES = ("segmentation", "clustering", "pick_place")
@@ -105,9 +108,7 @@ def plan_capture(cap: dict, params: UnfoldParams | None = None) -> UnfoldPlan:
     """The planner on a saved capture, as ``UnfoldPlanner`` runs it on its inputs."""
     w, h, fx, fy, cx, cy = cap["intrinsics"]
     intrinsics = CameraIntrinsics(int(w), int(h), float(fx), float(fy), float(cx), float(cy))
-    X = cap["X_WC"]
-    grid_W = depth_to_points(cap["depth"], intrinsics) @ X[:3, :3].T + X[:3, 3]
-    return plan_unfold(grid_W, params, colors=np.ascontiguousarray(cap["rgb"]))
+    return plan_unfold_depth(cap["depth"], intrinsics, cap["X_WC"], params, cap["rgb"])
 
 
 def trials(flat: bool = False) -> list[tuple[str, int, int]]:

@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import open3d as o3d
 
-from systems.grasp.cloud import plane_basis
+from systems.camera import CameraIntrinsics
+from systems.grasp.cloud import depth_to_points, plane_basis
 from systems.ironing.clouds import CloudArrays
 from systems.unfolding.clustering import (
     clustered_depth,
@@ -284,6 +285,17 @@ def plan_unfold(cloud, params: UnfoldParams | None = None, *, colors=None) -> Un
     plan = _plan(arrays, params, t0)
     plan.info["time_total_s"] = time.perf_counter() - t0
     return plan
+
+
+def plan_unfold_depth(depth: np.ndarray, intrinsics: CameraIntrinsics, X_WC: np.ndarray,
+                      params: UnfoldParams | None = None, rgb: np.ndarray | None = None
+                      ) -> UnfoldPlan:
+    """:func:`plan_unfold` on a depth image (H, W) [m] of a camera at ``X_WC`` (4, 4): its
+    organized grid back-projected (NaN, 0 and ±inf are no return) and taken to the world,
+    with the registered ``rgb`` (H, W, 3) as the points' colours."""
+    X = np.asarray(X_WC, dtype=np.float64)
+    grid_W = depth_to_points(depth, intrinsics) @ X[:3, :3].T + X[:3, 3]
+    return plan_unfold(grid_W, params, colors=None if rgb is None else np.ascontiguousarray(rgb))
 
 
 def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:

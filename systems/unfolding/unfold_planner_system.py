@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageRgba8U
 
 from systems.camera import CameraIntrinsics
-from systems.grasp.cloud import depth_to_points
 from systems.unfolding.params import UnfoldParams
-from systems.unfolding.planner import UnfoldPlan, plan_unfold
+from systems.unfolding.planner import UnfoldPlan, plan_unfold_depth
 
 
 class UnfoldPlanner(LeafSystem):
@@ -79,13 +77,11 @@ class UnfoldPlanner(LeafSystem):
             raise ValueError("UnfoldPlanner: the X_WC input port is not connected")
         if not self._depth.HasValue(context):
             raise ValueError("UnfoldPlanner: the depth_image input port is not connected")
-        X = self._pose.Eval(context).GetAsMatrix4()
-        grid_C = depth_to_points(self._depth.Eval(context).data[:, :, 0], self._intrinsics)
-        grid_W = grid_C @ X[:3, :3].T + X[:3, 3]
-        colors = None
-        if self._rgb.HasValue(context):
-            colors = np.ascontiguousarray(self._rgb.Eval(context).data[:, :, :3])
-        value.set_value(plan_unfold(grid_W, self._params, colors=colors))
+        rgb = self._rgb.Eval(context).data[:, :, :3] if self._rgb.HasValue(context) else None
+        value.set_value(plan_unfold_depth(self._depth.Eval(context).data[:, :, 0],
+                                          self._intrinsics,
+                                          self._pose.Eval(context).GetAsMatrix4(),
+                                          self._params, rgb))
 
     def _output_plan(self, context: Context, value: AbstractValue) -> None:
         value.set_value(self._cache.Eval(context))
