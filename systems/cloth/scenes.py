@@ -168,8 +168,6 @@ def fitting_pose(xy: np.ndarray, centre_xy: np.ndarray, support: tuple[np.ndarra
     for a in (yaw + k * step_rad for k in turns):
         local = xy @ rotation_2d(a).T @ axes + c_local
         lo, hi = local.min(axis=0), local.max(axis=0)
-        if np.all(hi - lo > 2 * inner):
-            continue
         if np.all(hi - lo <= 2 * inner):
             move = np.maximum(0.0, -inner - lo) - np.maximum(0.0, hi - inner)
             if not move.any():
