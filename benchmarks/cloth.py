@@ -2,8 +2,10 @@
 
 Cases (the colliders are the washer-loading station's, read from its scene graph):
 
-* ``single_32x32``: one 0.5 m terry towel (32 × 32 particles) dropped flat from 0.3 m above
-  the table, falling and settling for 3 s (no self-collision);
+* ``single_32x32``: one 0.5 m terry towel (32 × 32 particles) dropped from 0.3 m above (its
+  middle; tilted 30°, so that one edge lands first and the rest folds onto it) the floor
+  beside the arm (`OPEN_FLOOR_W`, clear of the pedestal, the washer and the
+  basket's stand), falling and settling for 3 s (no self-collision);
 * ``basket_5``: five garments (towel, T-shirt, polo, skirt, hand towel) folded to fit and
   dropped into the basket, settling for 3 s with self-collision;
 * ``station_basket_3``: the whole washer-loading station (plant, drivers, cloth; no cameras)
@@ -38,6 +40,7 @@ from systems.cloth.state import ClothParams, ClothState
 
 RESULTS = Path(__file__).resolve().parent / "results" / "cloth.json"
 DT = 0.01
+OPEN_FLOOR_W = np.array([0.3, -0.6, 0.0])  # floor with nothing on it within 0.3 m
 
 
 def station_colliders():
@@ -73,15 +76,15 @@ def run(model, state, params, colliders, X_WS, duration_s: float) -> dict:
 def main() -> None:
     plant, colliders, X_WS = station_colliders()
     context = plant.CreateDefaultContext()
-    table = plant.GetFrameByName("top_center", plant.GetModelInstanceByName("table"))
-    top = table.CalcPoseInWorld(context).translation()
     rows = {}
 
     towel = build_model([GARMENTS["towel"]])
     assert towel.n_particles == 32 * 32, towel.n_particles
-    start = towel.mesh.rest_positions - towel.mesh.rest_positions.mean(axis=0) + top
-    start[:, 1] -= 0.1  # beside the basket, on the open table
-    start[:, 2] += 0.3
+    tilt = np.radians(30.0)
+    R = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(tilt), -np.sin(tilt)],
+                  [0.0, np.sin(tilt), np.cos(tilt)]])
+    start = (towel.mesh.rest_positions - towel.mesh.rest_positions.mean(axis=0)) @ R.T
+    start += OPEN_FLOOR_W + np.array([0.0, 0.0, 0.3])
     rows["single_32x32"] = run(towel, ClothState.at_rest(towel, start), ClothParams(),
                                colliders, X_WS, 3.0)
 

@@ -13,15 +13,19 @@ step is pushed back to its own side, so layers do not pass through each other ho
 thin D is (edges sliding through edges are not caught).
 
 Candidates come from a spatial hash: particles are hashed into cubic cells; each triangle
-visits the cells its bounding box (grown by the reach r) overlaps and keeps the particles
-closer than r. The candidate list is a Verlet list (Verlet 1967): built with r = 1.25 D + s
-(skin s = max(D, 12 mm, 2.5 |Δv|max Δt), at most `MAX_SKIN_M`, to cover a step of the
-fastest relative motion) and reused across steps until some particle may have moved s/2
-since, relative to the mean motion (its displacement so far plus |v| Δt, both less their
-means). Each step only the candidates that can touch within that step are handed to the
-kernel (`active_pairs`). Particles of the same garment whose rest distance to the triangle
-is below 1.5 × the particle spacing are its mesh neighbours and are left out: the stretch
-and bending constraints hold them.
+visits the cells its bounding box (grown by the reach) overlaps and keeps the particles
+closer than the reach, in particle order (so that the list, and the order in which the
+kernel projects its pairs, do not depend on the hash or on when the list was built). The
+candidate list is a Verlet list (Verlet 1967) with a skin per particle: particle p is
+listed with reach r_p = 1.25 D + s_p, skin s_p = 2.5 a_p within [max(D, `MIN_SKIN_M`),
+`MAX_SKIN_M`] (a_p its motion relative to the mean in one step, to cover that step), a
+pair within (r_p + r_t) / 2 (r_t the largest of the triangle's vertices'), and the list is
+reused across steps until some particle may have moved s_p / 2 since (`update_pairs`).
+A garment's swinging tail has a long reach and is rebuilt every step; the still pile
+under it keeps short reaches. Each step only the candidates that can touch within that
+step are handed to the kernel (`active_pairs`). Particles of the same garment whose rest
+distance to the triangle is below 1.5 × the particle spacing are its mesh neighbours and
+are left out: the stretch and bending constraints hold them.
 """
 
 from __future__ import annotations
@@ -95,18 +99,21 @@ def _rest2(rest, p, v):
 
 @njit(cache=True)
 def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_per_particle):
-    """(particle, triangle) candidates closer than ``reach``, or (−1, count) if the buffer
-    of ``max_pairs_per_particle`` × N was too small."""
+    """(particle, triangle) candidates closer than (r_p + r_t) / 2, r_p = ``reach[p]`` and
+    r_t the largest of the triangle's vertices', in (triangle, particle) order; or
+    (−1, count) if the buffer of ``max_pairs_per_particle`` × N was too small."""
     n = x.shape[0]
     inv = 1.0 / cell
     size = 2 * n + 1
     cells = np.empty((n, 3), dtype=np.int64)
     keys = np.empty(n, dtype=np.int64)
+    r_max = 0.0
     for i in range(n):
         cells[i, 0] = math.floor(x[i, 0] * inv)
         cells[i, 1] = math.floor(x[i, 1] * inv)
         cells[i, 2] = math.floor(x[i, 2] * inv)
         keys[i] = _hash(cells[i, 0], cells[i, 1], cells[i, 2], size)
+        r_max = max(r_max, reach[i])
     order = np.argsort(keys)
     sorted_keys = keys[order]
     start = np.full(size + 1, -1, dtype=np.int64)
@@ -117,18 +124,21 @@ def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_
     pt = np.empty(cap, dtype=np.int64)
     count = 0
     excl2 = exclude * exclude
-    r2 = reach * reach
     for t in range(tri.shape[0]):
         a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
-        x0 = min(x[a, 0], x[b, 0], x[c, 0]) - reach
-        x1 = max(x[a, 0], x[b, 0], x[c, 0]) + reach
-        y0 = min(x[a, 1], x[b, 1], x[c, 1]) - reach
-        y1 = max(x[a, 1], x[b, 1], x[c, 1]) + reach
-        z0 = min(x[a, 2], x[b, 2], x[c, 2]) - reach
-        z1 = max(x[a, 2], x[b, 2], x[c, 2]) + reach
-        for cx in range(math.floor(x0 * inv), math.floor(x1 * inv) + 1):
-            for cy in range(math.floor(y0 * inv), math.floor(y1 * inv) + 1):
-                for cz in range(math.floor(z0 * inv), math.floor(z1 * inv) + 1):
+        r_t = max(reach[a], reach[b], reach[c])
+        grow = 0.5 * (r_t + r_max)
+        lo0 = min(x[a, 0], x[b, 0], x[c, 0])
+        hi0 = max(x[a, 0], x[b, 0], x[c, 0])
+        lo1 = min(x[a, 1], x[b, 1], x[c, 1])
+        hi1 = max(x[a, 1], x[b, 1], x[c, 1])
+        lo2 = min(x[a, 2], x[b, 2], x[c, 2])
+        hi2 = max(x[a, 2], x[b, 2], x[c, 2])
+        first = count
+        for cx in range(math.floor((lo0 - grow) * inv), math.floor((hi0 + grow) * inv) + 1):
+            for cy in range(math.floor((lo1 - grow) * inv), math.floor((hi1 + grow) * inv) + 1):
+                for cz in range(math.floor((lo2 - grow) * inv),
+                                math.floor((hi2 + grow) * inv) + 1):
                     key = _hash(cx, cy, cz, size)
                     k = start[key]
                     if k < 0:
@@ -140,19 +150,28 @@ def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_
                             continue
                         if p == a or p == b or p == c:  # noqa: SIM109 (a tuple is slow in numba)
                             continue
-                        if (x[p, 0] < x0 or x[p, 0] > x1 or x[p, 1] < y0 or x[p, 1] > y1
-                                or x[p, 2] < z0 or x[p, 2] > z1):
-                            continue
-                        if _distance2(x, p, tri, t) >= r2:
+                        r = 0.5 * (reach[p] + r_t)
+                        if (x[p, 0] < lo0 - r or x[p, 0] > hi0 + r or x[p, 1] < lo1 - r
+                                or x[p, 1] > hi1 + r or x[p, 2] < lo2 - r or x[p, 2] > hi2 + r):
                             continue
                         if garment[p] == garment[a] and min(
                                 _rest2(rest, p, a), _rest2(rest, p, b), _rest2(rest, p, c)
                         ) < excl2:
                             continue
+                        if _distance2(x, p, tri, t) >= r * r:
+                            continue
                         if count < cap:
                             pp[count] = p
                             pt[count] = t
                         count += 1
+        if count <= cap:  # the triangle's particles in index order (insertion sort)
+            for i in range(first + 1, count):
+                p = pp[i]
+                j = i - 1
+                while j >= first and pp[j] > p:
+                    pp[j + 1] = pp[j]
+                    j -= 1
+                pp[j + 1] = p
     if count > cap:
         return np.full(1, -1, dtype=np.int64), np.full(1, count, dtype=np.int64)
     return pp[:count].copy(), pt[:count].copy()
@@ -190,9 +209,14 @@ def active_pairs(x, v, tri, pp, pt, dist, dt):
 
 
 def find_pairs(x: np.ndarray, tri: np.ndarray, rest: np.ndarray, garment: np.ndarray,
-               exclude: float, reach: float, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate (particle, triangle) pairs, growing the buffer until every pair fits."""
-    cap = 32
+               exclude: float, reach: float | np.ndarray, cell: float,
+               pairs_per_particle: int = 32) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate (particle, triangle) pairs closer than ``reach`` (one distance, or per
+    particle: a pair's is the mean of the particle's and the largest of the triangle's
+    vertices'), in (triangle, particle) order, so that the list does not depend on the
+    hash; the buffer starts at ``pairs_per_particle`` × N and grows until every pair fits."""
+    reach = np.broadcast_to(np.asarray(reach, dtype=np.float64), (len(x),)).copy()
+    cap = max(int(pairs_per_particle), 1)
     while True:
         pp, pt = point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, cap)
         if len(pp) != 1 or pp[0] != -1:
@@ -200,7 +224,10 @@ def find_pairs(x: np.ndarray, tri: np.ndarray, rest: np.ndarray, garment: np.nda
         cap = int(pt[0] // len(x)) + 8
 
 
-MIN_SKIN_M = 0.012
+MIN_SKIN_M = 0.006
+"""Least skin: a list lasts while its particles move less than half their skins, and in a
+washer episode (seed 2003, 4 garments, its first 13 s) 6–9 mm skins took the least time
+(a list rebuilt at almost every step while the gripper carries a garment, but short)."""
 MAX_SKIN_M = 0.02
 """Cap of the skin: layers closing on each other faster than about 2 cm per step (2 m/s at
 Δt = 10 ms) can pass through; the cap keeps a free-falling pile from listing every pair."""
@@ -209,13 +236,13 @@ MAX_SKIN_M = 0.02
 @dataclass(frozen=True)
 class PairList:
     """A Verlet list: candidate pairs (``pp`` particle, ``pt`` triangle) built at positions
-    ``x_built`` for the distance ``dist`` with skin ``skin``."""
+    ``x_built`` for the distance ``dist`` with per-particle skins ``skin`` (N,)."""
 
     pp: np.ndarray
     pt: np.ndarray
     x_built: np.ndarray
     dist: float
-    skin: float
+    skin: np.ndarray
 
 
 def update_pairs(pairs: PairList | None, x: np.ndarray, v: np.ndarray, tri: np.ndarray,
@@ -223,17 +250,27 @@ def update_pairs(pairs: PairList | None, x: np.ndarray, v: np.ndarray, tri: np.n
                  spacing: float) -> PairList:
     """The list to use for the coming step: ``pairs`` if still valid, else a new one.
 
-    Only relative motion changes distances, so displacements and velocities are measured
-    from their means: any two particles close in by at most twice the largest deviation."""
+    Only relative motion changes distances, so displacements m_p and the step's reach
+    a_p = |v_p − v̄| Δt + g Δt² are measured from their means. Each particle has its own
+    skin s_p = 2.5 a_p within [max(D, ``MIN_SKIN_M``), ``MAX_SKIN_M``] and reach
+    r_p = 1.25 D + s_p, and a pair is listed within (r_p + r_t) / 2 (r_t the largest of the
+    triangle's vertices'): a few fast particles (a garment's swinging tail) no longer widen
+    every particle's reach. The list stays valid while m_p + a_p < s_p / 2 for every
+    particle and max_k m_k + max_k a_k < s_t / 2 over every triangle's vertices k; then no
+    unlisted pair can come within D plus the step's closing, a_p + max_k a_k."""
     dv = v - v.mean(axis=0)
-    ahead = float(np.sqrt((dv**2).sum(axis=1)).max()) * dt + 10.0 * dt**2
+    ahead = np.sqrt((dv**2).sum(axis=1)) * dt + 10.0 * dt**2
     if pairs is not None and pairs.dist == dist and pairs.x_built.shape == x.shape:
         d = x - pairs.x_built
         d -= d.mean(axis=0)
-        moved = float(np.sqrt((d**2).sum(axis=1)).max())
-        if moved + ahead < 0.5 * pairs.skin:
+        moved = np.sqrt((d**2).sum(axis=1))
+        if (np.all(moved + ahead < 0.5 * pairs.skin)
+                and np.all(moved[tri].max(axis=1) + ahead[tri].max(axis=1)
+                           < 0.5 * pairs.skin[tri].max(axis=1))):
             return pairs
-    skin = max(dist, MIN_SKIN_M, min(2.5 * ahead, MAX_SKIN_M))
+    skin = np.clip(2.5 * ahead, max(dist, MIN_SKIN_M), max(dist, MAX_SKIN_M))
     reach = 1.25 * dist + skin
-    pp, pt = find_pairs(x, tri, rest, garment, 1.5 * spacing, reach, 2.5 * reach)
+    per_particle = 32 if pairs is None else len(pairs.pp) // max(len(x), 1) + 8
+    pp, pt = find_pairs(x, tri, rest, garment, 1.5 * spacing, reach,
+                        2.5 * (1.25 * dist + max(dist, MIN_SKIN_M)), per_particle)
     return PairList(pp, pt, x.copy(), dist, skin)
