@@ -102,7 +102,9 @@ def test_boxes_lie_on_the_collar(dataset, scenes):
         collar = image.scene.model.mesh.part == Part.COLLAR
         in_box = (v >= r0) & (v < r1) & (u >= c0) & (u < c1)
         near_box = (v >= r0 - 2) & (v < r1 + 2) & (u >= c0 - 2) & (u < c1 + 2)  # rounding
-        assert (seen & collar).sum() >= 5
+        # the dataset annotates a collar from MIN_VISIBLE_PX = 300 visible pixels: at the
+        # camera's 0.85-1.2 m a collar particle's 21 mm cell covers 85-120 px, so about 3
+        assert (seen & collar).sum() >= 3
         assert (near_box[seen & collar]).mean() > 0.95
         body = seen & ~collar
         assert in_box[body].mean() < 0.2
