@@ -19,7 +19,7 @@ kernel projects its pairs, do not depend on the hash or on when the list was bui
 candidate list is a Verlet list (Verlet 1967) with a skin per particle: particle p is
 listed with reach r_p = 1.25 D + s_p, skin s_p = 2.5 a_p within [max(D, `MIN_SKIN_M`),
 `MAX_SKIN_M`] (a_p its motion relative to the mean in one step, to cover that step), a
-pair within (r_p + r_t) / 2 (r_t the largest of the triangle's vertices'), and the list is
+pair within max(r_p, r_t) (r_t the largest of the triangle's vertices'), and the list is
 reused across steps until some particle may have moved s_p / 2 since (`update_pairs`).
 A garment's swinging tail has a long reach and is rebuilt every step; the still pile
 under it keeps short reaches. Each step only the candidates that can touch within that
@@ -99,7 +99,7 @@ def _rest2(rest, p, v):
 
 @njit(cache=True)
 def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_per_particle):
-    """(particle, triangle) candidates closer than (r_p + r_t) / 2, r_p = ``reach[p]`` and
+    """(particle, triangle) candidates closer than max(r_p, r_t), r_p = ``reach[p]`` and
     r_t the largest of the triangle's vertices', in (triangle, particle) order; or
     (−1, count) if the buffer of ``max_pairs_per_particle`` × N was too small."""
     n = x.shape[0]
@@ -127,7 +127,7 @@ def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_
     for t in range(tri.shape[0]):
         a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
         r_t = max(reach[a], reach[b], reach[c])
-        grow = 0.5 * (r_t + r_max)
+        grow = max(r_t, r_max)
         lo0 = min(x[a, 0], x[b, 0], x[c, 0])
         hi0 = max(x[a, 0], x[b, 0], x[c, 0])
         lo1 = min(x[a, 1], x[b, 1], x[c, 1])
@@ -150,7 +150,7 @@ def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_
                             continue
                         if p == a or p == b or p == c:  # noqa: SIM109 (a tuple is slow in numba)
                             continue
-                        r = 0.5 * (reach[p] + r_t)
+                        r = max(reach[p], r_t)
                         if (x[p, 0] < lo0 - r or x[p, 0] > hi0 + r or x[p, 1] < lo1 - r
                                 or x[p, 1] > hi1 + r or x[p, 2] < lo2 - r or x[p, 2] > hi2 + r):
                             continue
@@ -212,7 +212,7 @@ def find_pairs(x: np.ndarray, tri: np.ndarray, rest: np.ndarray, garment: np.nda
                exclude: float, reach: float | np.ndarray, cell: float,
                pairs_per_particle: int = 32) -> tuple[np.ndarray, np.ndarray]:
     """Candidate (particle, triangle) pairs closer than ``reach`` (one distance, or per
-    particle: a pair's is the mean of the particle's and the largest of the triangle's
+    particle: a pair's is the larger of the particle's and the largest of the triangle's
     vertices'), in (triangle, particle) order, so that the list does not depend on the
     hash; the buffer starts at ``pairs_per_particle`` × N and grows until every pair fits."""
     reach = np.broadcast_to(np.asarray(reach, dtype=np.float64), (len(x),)).copy()
@@ -253,11 +253,15 @@ def update_pairs(pairs: PairList | None, x: np.ndarray, v: np.ndarray, tri: np.n
     Only relative motion changes distances, so displacements m_p and the step's reach
     a_p = |v_p − v̄| Δt + g Δt² are measured from their means. Each particle has its own
     skin s_p = 2.5 a_p within [max(D, ``MIN_SKIN_M``), ``MAX_SKIN_M``] and reach
-    r_p = 1.25 D + s_p, and a pair is listed within (r_p + r_t) / 2 (r_t the largest of the
+    r_p = 1.25 D + s_p, and a pair is listed within max(r_p, r_t) (r_t the largest of the
     triangle's vertices'): a few fast particles (a garment's swinging tail) no longer widen
     every particle's reach. The list stays valid while m_p + a_p < s_p / 2 for every
     particle and max_k m_k + max_k a_k < s_t / 2 over every triangle's vertices k; then no
-    unlisted pair can come within D plus the step's closing, a_p + max_k a_k."""
+    unlisted pair can come within D plus the step's closing, a_p + max_k a_k, as
+    max(s_p, s_t) ≥ (s_p + s_t) / 2. The larger, not the mean, keeps the reach of a slow
+    particle near a fast triangle what it was with one skin for all: capped at
+    ``MAX_SKIN_M``, a fast skin covers less than its own step, and the mean would halve
+    the rest."""
     dv = v - v.mean(axis=0)
     ahead = np.sqrt((dv**2).sum(axis=1)) * dt + 10.0 * dt**2
     if pairs is not None and pairs.dist == dist and pairs.x_built.shape == x.shape:

@@ -27,8 +27,8 @@ def test_closest_point_on_triangle():
 
 
 def _brute_force(x, tri, reach):
-    """(particle, triangle) pairs closer than reach (one, or per particle: the mean of the
-    particle's and the largest of the triangle's vertices')."""
+    """(particle, triangle) pairs closer than reach (one, or per particle: the larger of
+    the particle's and the largest of the triangle's vertices')."""
     r = np.broadcast_to(np.asarray(reach, float), (len(x),))
     out = set()
     for t, (a, b, c) in enumerate(tri):
@@ -36,8 +36,8 @@ def _brute_force(x, tri, reach):
             if p in (a, b, c):
                 continue
             u, v, w = closest_point_on_triangle(*x[p], x, a, b, c)
-            if np.linalg.norm(x[p] - (u * x[a] + v * x[b] + w * x[c])) < 0.5 * (
-                    r[p] + r[[a, b, c]].max()):
+            if np.linalg.norm(x[p] - (u * x[a] + v * x[b] + w * x[c])) < max(
+                    r[p], r[[a, b, c]].max()):
                 out.add((p, t))
     return out
 
