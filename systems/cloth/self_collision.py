@@ -14,19 +14,18 @@ thin D is (edges sliding through edges are not caught).
 
 Candidates come from a spatial hash: particles are hashed into cubic cells; each triangle
 visits the cells its bounding box (grown by the reach) overlaps and keeps the particles
-closer than the reach, in a fixed order of particles (`scrambled`: so that the list, and
-the order in which the kernel projects its pairs, do not depend on the hash or on when the
-list was built, nor favour any garment). The candidate list is a Verlet list (Verlet 1967)
-with a skin per particle: particle p is listed with reach r_p = 1.25 D + s_p, skin s_p =
-2.5 a_p within [max(D, `MIN_SKIN_M`), `MAX_SKIN_M`] (a_p its motion relative to the mean in
-one step, to cover that step), a pair within max(r_p, r_t) (r_t the largest of the
-triangle's vertices'), and the list is reused across steps until some particle may have
-moved s_p / 2 since (`update_pairs`). A garment's swinging tail has a long reach and is
-rebuilt every step; the still pile under it keeps short reaches. Each step only the
-candidates that can touch within that step are handed to the kernel (`active_pairs`).
-Particles of the same garment whose rest distance to the triangle is below 1.5 × the
-particle spacing are its mesh neighbours and are left out: the stretch and bending
-constraints hold them.
+closer than the reach, in particle order (so that the list, and the order in which the
+kernel projects its pairs, do not depend on the hash or on when the list was built). The
+candidate list is a Verlet list (Verlet 1967) with a skin per particle: particle p is
+listed with reach r_p = 1.25 D + s_p, skin s_p = 2.5 a_p within [max(D, `MIN_SKIN_M`),
+`MAX_SKIN_M`] (a_p its motion relative to the mean in one step, to cover that step), a
+pair within max(r_p, r_t) (r_t the largest of the triangle's vertices'), and the list is
+reused across steps until some particle may have moved s_p / 2 since (`update_pairs`).
+A garment's swinging tail has a long reach and is rebuilt every step; the still pile
+under it keeps short reaches. Each step only the candidates that can touch within that
+step are handed to the kernel (`active_pairs`). Particles of the same garment whose rest
+distance to the triangle is below 1.5 × the particle spacing are its mesh neighbours and
+are left out: the stretch and bending constraints hold them.
 """
 
 from __future__ import annotations
@@ -98,20 +97,11 @@ def _rest2(rest, p, v):
         (rest[p, 2] - rest[v, 2]) ** 2
 
 
-@njit(cache=True, inline="always")
-def scrambled(p):
-    """The key that orders a triangle's particles in the list: Knuth's multiplicative hash
-    of the index, p · 2654435761 mod 2³². A fixed order, whatever the hash cell or the step
-    the list was built at, that does not follow the index: in index order a lower-numbered
-    garment's particles would always be projected first and a higher one's last."""
-    return (p * 2654435761) % 4294967296
-
-
 @njit(cache=True)
 def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_per_particle):
     """(particle, triangle) candidates closer than max(r_p, r_t), r_p = ``reach[p]`` and
-    r_t the largest of the triangle's vertices', in (triangle, `scrambled` particle)
-    order; or (−1, count) if the buffer of ``max_pairs_per_particle`` × N was too small."""
+    r_t the largest of the triangle's vertices', in (triangle, particle) order; or
+    (−1, count) if the buffer of ``max_pairs_per_particle`` × N was too small."""
     n = x.shape[0]
     inv = 1.0 / cell
     size = 2 * n + 1
@@ -174,12 +164,11 @@ def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_
                             pp[count] = p
                             pt[count] = t
                         count += 1
-        if count <= cap:  # the triangle's particles by `scrambled` index (insertion sort)
+        if count <= cap:  # the triangle's particles in index order (insertion sort)
             for i in range(first + 1, count):
                 p = pp[i]
-                key = scrambled(p)
                 j = i - 1
-                while j >= first and scrambled(pp[j]) > key:
+                while j >= first and pp[j] > p:
                     pp[j + 1] = pp[j]
                     j -= 1
                 pp[j + 1] = p
@@ -224,9 +213,8 @@ def find_pairs(x: np.ndarray, tri: np.ndarray, rest: np.ndarray, garment: np.nda
                pairs_per_particle: int = 32) -> tuple[np.ndarray, np.ndarray]:
     """Candidate (particle, triangle) pairs closer than ``reach`` (one distance, or per
     particle: a pair's is the larger of the particle's and the largest of the triangle's
-    vertices'), in (triangle, `scrambled` particle) order, so that the list does not
-    depend on the hash; the buffer starts at ``pairs_per_particle`` × N and grows until
-    every pair fits."""
+    vertices'), in (triangle, particle) order, so that the list does not depend on the
+    hash; the buffer starts at ``pairs_per_particle`` × N and grows until every pair fits."""
     reach = np.broadcast_to(np.asarray(reach, dtype=np.float64), (len(x),)).copy()
     cap = max(int(pairs_per_particle), 1)
     while True:

@@ -10,7 +10,6 @@ from systems.cloth.self_collision import (
     MAX_SKIN_M,
     closest_point_on_triangle,
     find_pairs,
-    scrambled,
     update_pairs,
 )
 from systems.cloth.solver import step
@@ -54,7 +53,7 @@ def test_hash_finds_every_close_particle_triangle_pair():
                                                                            0.02)
 
 
-def test_per_particle_reaches_find_every_pair_in_triangle_then_scrambled_order():
+def test_per_particle_reaches_find_every_pair_in_triangle_then_particle_order():
     rng = np.random.default_rng(4)
     mesh = grid_mesh(0.2, 0.2, 8, 8)
     x = mesh.rest_positions + rng.normal(scale=0.01, size=(64, 3))
@@ -66,8 +65,7 @@ def test_per_particle_reaches_find_every_pair_in_triangle_then_scrambled_order()
     pairs = list(zip(pp.tolist(), pt.tolist(), strict=True))
     assert set(pairs) == _brute_force(x, mesh.triangles, reach)
     assert len(set(pairs)) == len(pairs)
-    assert pairs == sorted(pairs, key=lambda q: (q[1], scrambled(q[0])))
-    assert pairs != sorted(pairs, key=lambda q: (q[1], q[0]))  # not by index
+    assert pairs == sorted(pairs, key=lambda q: (q[1], q[0]))
     # the same list whatever the cell size
     qq, qt = find_pairs(x, mesh.triangles, rest, garment, 0.0, reach, 0.05)
     assert np.array_equal(pp, qq) and np.array_equal(pt, qt)
