@@ -3,7 +3,7 @@
 Cases (the colliders are the washer-loading station's, read from its scene graph):
 
 * ``single_32x32``: one 0.5 m terry towel (32 × 32 particles) dropped from 0.3 m above (its
-  middle; tilted 30°, so that one edge lands first and the rest folds onto it) the floor
+  middle; tilted 30°, so that one edge lands first and the rest swings down after it) the floor
   beside the arm (`OPEN_FLOOR_W`, clear of the pedestal, the washer and the
   basket's stand), falling and settling for 3 s (no self-collision);
 * ``basket_5``: five garments (towel, T-shirt, polo, skirt, hand towel) folded to fit and
