@@ -127,7 +127,7 @@ def point_triangle_pairs(x, tri, rest, garment, exclude, reach, cell, max_pairs_
     for t in range(tri.shape[0]):
         a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
         r_t = max(reach[a], reach[b], reach[c])
-        grow = max(r_t, r_max)
+        grow = r_max  # no pair of this triangle reaches farther (r_max >= r_t)
         lo0 = min(x[a, 0], x[b, 0], x[c, 0])
         hi0 = max(x[a, 0], x[b, 0], x[c, 0])
         lo1 = min(x[a, 1], x[b, 1], x[c, 1])
