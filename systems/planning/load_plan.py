@@ -81,7 +81,11 @@ class LoadParams:
     push_up_m: float = 0.08  # ... and this far above the axis: the garment's tail is drawn
     # in over the lip before the release
     push_tilt_deg: float = 15.0  # with the approach tilted up by this much
-    sweep_back_m: float = 0.04  # after the release the sweep goes back this far from the entry
+    release_clear_m: float = 0.12  # after the release the open fingers draw back this far
+    # along their approach, out of the released cloth, before they close for the sweep:
+    # closed where they let go, they pinched the cloth again (seed 2001: 19 particles), and
+    # the garment was dragged out with the retreat and hung on the fingers
+    sweep_back_m: float = 0.04  # the sweep goes back this far from the entry ...
     sweep_down_m: float = 0.10  # ... and in again this far below the axis, ...
     sweep_tilt_deg: float = 25.0  # ... the approach tilted down by this much
     release_s: float = 1.0
@@ -417,9 +421,10 @@ class LoadPlanner:
     def _entry_targets(drum: DrumAxis, params: LoadParams, closing: np.ndarray
                        ) -> list[ToolTarget]:
         """From the pre-entry point: the entry along the axis; the push deeper and up (tilting
-        up), which draws the garment's tail in over the lip; the release; the sweep, fingers
-        closed and their roll free, back and in again low over the drum floor, pushing the
-        load down and in."""
+        up), which draws the garment's tail in over the lip; the release, and the open fingers
+        drawn back along their approach out of the released cloth (``release_clear_m``);
+        the sweep, fingers closed there and their roll free, down and in again low over the
+        drum floor, pushing the load down and in."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
         p_push = drum.point(params.push_m, -params.push_up_m)
@@ -434,6 +439,11 @@ class LoadPlanner:
             targets.append(ToolTarget("push", p, approach, closing, w))
         targets.append(ToolTarget("release", None, width_m=params.open_width_m,
                                   dwell_s=params.release_s))
+        released = targets[-2].approach_W
+        p_clear = p_push - params.release_clear_m * released
+        targets += [ToolTarget("release", p, released, closing, params.open_width_m)
+                    for p in line_points(p_push, p_clear, params.cartesian_step_m)]
+
         def frame(approach: np.ndarray) -> RotationMatrix:
             x = closing - (closing @ approach) * approach
             x /= np.linalg.norm(x)
@@ -444,7 +454,7 @@ class LoadPlanner:
         p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
         p_deep = drum.point(params.push_m, params.sweep_down_m)
         targets.append(ToolTarget("sweep", None, width_m=w, dwell_s=params.close_s))
-        targets += pose_path_targets("sweep", [p_push, p_back], frame(targets[-3].approach_W),
+        targets += pose_path_targets("sweep", [p_clear, p_back], frame(released),
                                      frame(sweeping), w, step_m=params.cartesian_step_m)
         targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
                                      frame(sweeping), w, step_m=params.cartesian_step_m)
@@ -457,11 +467,15 @@ class LoadPlanner:
     def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:
         """Back out along the knots since the carry began, in reverse (the same joint
         positions, so the same collision-free path; dwells skipped), fingers open, to where
-        the carry started (above the basket after a pick)."""
+        the carry started (above the basket after a pick); but not along the push's and the
+        release's: from where the sweep began the fingers go to the entry's end, rather than
+        deep into the released cloth again and out along the push, dragging it over the lip.
+        (The finished plan is checked edge by edge, that shortcut too.)"""
         phases = np.array(plan.phase_of_knot)
         first = int(np.flatnonzero(phases == "to_drum")[0]) - 1
         keep = [k for k in range(len(phases) - 1, first - 1, -1)
-                if k == first or not np.array_equal(plan.q_knots[k], plan.q_knots[k - 1])]
+                if (k == first or not np.array_equal(plan.q_knots[k], plan.q_knots[k - 1]))
+                and phases[k] not in ("push", "release")]
         q, p = plan.q_knots[keep], plan.tool_points_W[keep]
         speeds = params.speeds
         dt = [max(0.25 * speeds.min_segment_s,

@@ -129,6 +129,25 @@ def test_the_push_goes_deeper_and_up_and_the_sweep_low_over_the_drum_floor(setup
     assert sweep[0] < entry[0] - 0.05 and sweep[2] < entry[2] - 0.08  # deeper, low
 
 
+def test_the_fingers_close_for_the_sweep_only_once_drawn_back_out_of_the_released_cloth(setup):
+    """Closed where they let go, the fingers pinched the released cloth again, and the retreat
+    dragged the garment out of the drum; retracing the push it swept the cloth over the lip."""
+    plan, params = setup["plan"], setup["params"].load
+    phases = np.array(plan.phase_of_knot)
+    p_release = plan.tool_points_W[list(phases).index("release")]
+    closing = [k for k in range(1, len(phases))
+               if plan.width_knots_m[k] == 0.0 and plan.width_knots_m[k - 1] > 0.0
+               and phases[k] == "sweep"]
+    assert len(closing) == 1
+    drawn_back = np.linalg.norm(plan.tool_points_W[closing[0]] - p_release)
+    assert drawn_back == pytest.approx(params.release_clear_m, abs=1e-3)
+    assert all(plan.width_knots_m[k] == params.open_width_m
+               for k in np.flatnonzero(phases == "release"))
+    retreat = plan.tool_points_W[phases == "retreat"]
+    assert np.min(np.linalg.norm(retreat - p_release, axis=1)) > 0.08, \
+        "the retreat does not go back to where the cloth was let go"
+
+
 @pytest.mark.parametrize("yaw_deg", [105.0, 120.0])
 def test_grasps_whose_roll_reaches_the_wrist_limit_in_the_drum_still_load_as_chosen(setup, yaw_deg):
     """At these wrinkle yaws a sweep with the grasp's roll kept finds no IK solution at its
