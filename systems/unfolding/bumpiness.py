@@ -3,9 +3,10 @@
 * eq. 4: ``path(r) = [u(r), v(r)]``, the straight line from the highest region's centroid,
   r the distance from it (here in pixels of D);
 * eq. 2: a path of length L is cut into segments of constant length l: m = ⌊L / l⌋;
-* eq. 3: ``s_i = D(path(i · l))``; the sampled set is S = {s_1, …, s_m} (eqs. 1–2 count m
-  samples from s_1; eq. 3's index range "i = 0, 1, …, m" also names the centroid itself,
-  path(0), which S leaves out);
+* eq. 3: ``s_i = D(path(i · l))`` for "i = 0, 1, …, m": the path's start, path(0), is
+  sampled too (eqs. 1–2 count m samples from s_1 and leave s_0 open; without it, a path that
+  starts at the highest region's border and is off it by its first sample, l further, would
+  not count the step down from the region: see ``pick_place.path_origin``);
 * eq. 1: ``B_path = Σ_{i=2}^{m} |s_i − s_{i−1}|``.
 
 D is read at the pixel nearest to path(i·l). D is defined on the garment only (§3.2 writes
@@ -60,5 +61,8 @@ def bumpiness(samples: np.ndarray) -> float:
 
 def path_bumpiness(D: np.ndarray, start: np.ndarray, end: np.ndarray,
                    spacing: float) -> float:
-    """B of the path from ``start`` to ``end`` over D sampled every ``spacing`` (eqs. 1–4)."""
-    return bumpiness(sample_depth(D, path_points(start, end, spacing)))
+    """B of the path from ``start`` to ``end`` over D sampled every ``spacing`` (eqs. 1–4),
+    from s_0 = D(path(0)), the start itself (eq. 3's i = 0), on."""
+    start = np.asarray(start, dtype=np.float64)
+    points = np.vstack([start[None], path_points(start, end, spacing)])
+    return bumpiness(sample_depth(D, points))

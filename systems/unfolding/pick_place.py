@@ -62,6 +62,31 @@ def region_centroid(region: np.ndarray) -> np.ndarray:
     return np.array([rows.mean(), cols.mean()])
 
 
+def path_origin(region: np.ndarray) -> np.ndarray:
+    """Where the candidate paths start (§3.3, eq. 4's r = 0): the highest region's centroid
+    (:func:`region_centroid`), or, when that falls outside the region, the region's pixel
+    nearest to it.
+
+    Eqs. 1–4 measure the height changes met on the way from the highest region out to each
+    edge, so ``s_1`` must lie on that region. The paper leaves open a region that does not
+    contain its centroid: a strip bent along the outline (the rounded hinge of a fold, which
+    lies above the flat layers), a ring, an L. Its centroid lies on another layer, and every
+    path then starts with the steps of that layer rather than those of the highest one: on
+    the benchmark's first captures (``benchmarks/unfolding_plans.py``) the polo of seed 3001
+    (hinge and collar an L, centroid on the flap below) chose an edge 19° and 31 cm from the
+    fold edge, whose path stepped down once (B = 3.8 mm) where the fold edge's climbed onto
+    the hinge (17 mm). The nearest pixel lies on the region's border, so that the first
+    sample may be off it: eq. 3 samples path(0) too (``bumpiness.path_bumpiness``)."""
+    part = region_part(region)
+    c = region_centroid(region)
+    r, k = np.clip(np.rint(c).astype(int), 0, np.array(part.shape) - 1)
+    if part[r, k]:
+        return c
+    rows, cols = np.nonzero(part)
+    i = int(np.argmin((rows - c[0]) ** 2 + (cols - c[1]) ** 2))
+    return np.array([float(rows[i]), float(cols[i])])
+
+
 def candidate_paths(centroid: np.ndarray, polygon: np.ndarray, D: np.ndarray,
                     spacing_px: float) -> list[CandidatePath]:
     """The paths from the centroid to every polygon edge's midpoint, their validity and, for

@@ -67,9 +67,9 @@ from systems.unfolding.pick_place import (
     CandidatePath,
     candidate_paths,
     edge_height,
+    path_origin,
     pick_point,
     place_point,
-    region_centroid,
     unfolding_direction,
 )
 from systems.unfolding.pictures import clusters_picture, paths_picture, segmentation_picture
@@ -349,7 +349,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
 
     # §3.3 pick and place
     t2 = time.perf_counter()
-    centroid = region_centroid(region)
+    centroid = path_origin(region)
     paths = candidate_paths(centroid, polygon, D, params.sample_spacing_m / frame.cell_m)
     edges = polygon_edges(polygon)
     band_px = params.step_band_m / frame.cell_m

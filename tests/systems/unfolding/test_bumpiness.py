@@ -49,3 +49,13 @@ def test_path_bumpiness_counts_each_step_crossed():
     assert mut.path_bumpiness(D, start, np.array([10.0, 8.0]), 1.0) == 0.0  # stays low
     assert mut.path_bumpiness(D, start, np.array([10.0, 15.0]), 1.0) == pytest.approx(0.005)
     assert mut.path_bumpiness(D, start, np.array([10.0, 35.0]), 1.0) == pytest.approx(0.010)
+
+
+def test_the_start_is_the_first_sample():
+    """eq. 3, i = 0: s_0 = D(path(0)). A path that starts on the edge of a plateau and leaves
+    it within the first spacing l still crosses its step."""
+    D = np.zeros((20, 40))
+    D[:, :11] = 0.005  # a plateau up to column 10
+    start = np.array([10.0, 10.0])
+    assert mut.path_bumpiness(D, start, np.array([10.0, 30.0]), 2.0) == pytest.approx(0.005)
+    assert mut.path_bumpiness(D, start, np.array([10.0, 0.0]), 2.0) == 0.0

@@ -103,3 +103,38 @@ def test_edge_height_is_the_median_along_the_edge():
     assert top == pytest.approx(0.012)
     assert left == pytest.approx(0.005)
     assert np.isnan(mut.edge_height(H, np.zeros_like(mask), H[0, :2] * 0, H[0, :2] * 0, 2.0))
+
+
+def _square_with_l_region():
+    """A 60 × 60 garment whose highest region (10 mm above the rest) is an L: a band along
+    the top edge (rows 0…5) and one down the left edge (columns 0…5, rows 0…35), like a
+    fold's raised hinge running into a collar. Its centroid, about (11, 17), lies on the
+    lower layer."""
+    D = np.full((60, 60), 0.005)
+    region = np.zeros((60, 60), bool)
+    region[:6, :] = True
+    region[:36, :6] = True
+    D[region] = 0.015
+    polygon = np.array([[-0.5, -0.5], [-0.5, 59.5], [59.5, 59.5], [59.5, -0.5]])
+    return D, region, polygon
+
+
+def test_paths_start_on_a_highest_region_that_does_not_hold_its_centroid():
+    """§3.3: the paths leave the highest region; from a centroid off it (on the lower
+    layer) the path to the top edge climbs onto the band (B = 10 mm) while those to the
+    right and bottom edges stay low (B = 0), and the bottom edge would be chosen."""
+    D, region, polygon = _square_with_l_region()
+    c = mut.region_centroid(region)
+    assert not region[tuple(np.rint(c).astype(int))]
+    origin = mut.path_origin(region)
+    assert region[tuple(np.rint(origin).astype(int))]
+    assert np.linalg.norm(origin - c) < 7.0  # the region's pixel nearest the centroid
+    paths = mut.candidate_paths(origin, polygon, D, 1.0)
+    by_edge = {p.edge: p.B for p in paths}
+    assert by_edge[0] == 0.0  # along the band to the top edge
+    assert by_edge[1] == pytest.approx(0.010)  # off the band (s_0 on it) to the right edge
+    assert by_edge[2] == pytest.approx(0.010)
+    assert paths[mut.unfolding_direction(paths)].edge == 0
+    # A compact region keeps its centroid.
+    _, band, _ = _square_with_band()
+    np.testing.assert_allclose(mut.path_origin(band), mut.region_centroid(band))
