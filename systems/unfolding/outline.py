@@ -55,9 +55,18 @@ def approximate_polygon(contour_rc: np.ndarray, epsilon_frac: float) -> np.ndarr
     if len(contour_rc) < 3:
         return np.zeros((0, 2))
     xy = np.ascontiguousarray(contour_rc[:, ::-1], dtype=np.float32)[:, None, :]
-    eps = epsilon_frac * cv2.arcLength(xy, True)
-    poly = cv2.approxPolyDP(xy, eps, True)
+    poly = cv2.approxPolyDP(xy, rdp_tolerance(contour_rc, epsilon_frac), True)
     return poly[:, 0, ::-1].astype(np.float64)
+
+
+def rdp_tolerance(contour_rc: np.ndarray, epsilon_frac: float) -> float:
+    """The RDP tolerance [px] of :func:`approximate_polygon`: ``epsilon_frac`` × the closed
+    contour's perimeter, the furthest an outline point may lie from the polygon edge that
+    stands for it."""
+    if len(contour_rc) < 2:
+        return 0.0
+    xy = np.ascontiguousarray(contour_rc[:, ::-1], dtype=np.float32)[:, None, :]
+    return float(epsilon_frac * cv2.arcLength(xy, True))
 
 
 def fit_polygon_edges(contour_rc: np.ndarray, polygon_rc: np.ndarray, trim: float = 0.15,
@@ -146,3 +155,49 @@ def offset_polygon(polygon_rc: np.ndarray, distances_px) -> np.ndarray:
 def polygon_edges(polygon_rc: np.ndarray) -> np.ndarray:
     """The edges (P, 2, 2) of a closed polygon: edge k = (vertex k, vertex k + 1 mod P)."""
     return np.stack([polygon_rc, np.roll(polygon_rc, -1, axis=0)], axis=1)
+
+
+def fit_fold_edge(contour_rc: np.ndarray, polygon_rc: np.ndarray, k: int, tol_px: float,
+                  iterations: int = 3) -> np.ndarray:
+    """Polygon edge ``k``, the fold edge (2, 2), refit to every outline point on its line
+    (ours).
+
+    A fold is a straight line, and the hinge along it can leave the outline and come back
+    (the two legs of a pair of trousers folded across, a sleeve's gap), so that RDP cuts it
+    into several edges, each short and tilted by its corners. The mirroring axis of §3.3 is
+    the fold edge's line: it is fitted (least squares, ``cv2.fitLine``) to the contour points
+    (boundary pixel centres) within ``tol_px`` of the edge's line along its whole length
+    (the planner passes the RDP tolerance, :func:`rdp_tolerance`: the points the polygon
+    lets the edge stand for), the band halved about the fitted line on each of the
+    ``iterations`` repeats (down to 1.5 px), so that the ends of the adjacent edges, which
+    meet the line at its corners, drop out; then moved outwards to the pixels' boundary as
+    :func:`pixel_boundary_offsets` moves the polygon. The endpoints are the edge's,
+    projected onto that line; the edge is returned unchanged when fewer than 4 points
+    qualify."""
+    P = len(polygon_rc)
+    a = np.asarray(polygon_rc[k], dtype=np.float64)
+    b = np.asarray(polygon_rc[(k + 1) % P], dtype=np.float64)
+    length = float(np.linalg.norm(b - a))
+    if length == 0 or len(contour_rc) < 4 or P < 3:
+        return np.array([a, b])
+    outward = _outward_normals(np.asarray(polygon_rc, dtype=np.float64))[k]
+    p0, u, band = a, (b - a) / length, float(tol_px)
+    fitted = False
+    for _ in range(iterations):
+        n = np.array([-u[1], u[0]])
+        near = np.abs((contour_rc - p0) @ n) <= band
+        if near.sum() < 4:
+            break
+        vx, vy, x0, y0 = cv2.fitLine(np.ascontiguousarray(contour_rc[near], np.float32),
+                                     cv2.DIST_L2, 0, 0.01, 0.01).ravel()
+        p0 = np.array([x0, y0], np.float64)
+        u = np.array([vx, vy], np.float64)
+        u = u if u @ (b - a) >= 0 else -u
+        band = max(0.5 * band, 1.5)
+        fitted = True
+    if not fitted:
+        return np.array([a, b])
+    n = np.array([-u[1], u[0]])
+    n = n if n @ outward >= 0 else -n
+    p0 = p0 + 0.5 * float(np.abs(n).max()) * n
+    return np.array([p0 + ((a - p0) @ u) * u, p0 + ((b - p0) @ u) * u])

@@ -55,12 +55,14 @@ from systems.unfolding.height_map import (
 from systems.unfolding.outline import (
     approximate_polygon,
     close_mask,
+    fit_fold_edge,
     fit_polygon_edges,
     largest_blob,
     offset_polygon,
     outer_contour,
     pixel_boundary_offsets,
     polygon_edges,
+    rdp_tolerance,
 )
 from systems.unfolding.params import UnfoldParams
 from systems.unfolding.pick_place import (
@@ -370,6 +372,9 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
             paths=tuple(paths), chosen_path=chosen, **images, **common)
     k = paths[chosen].edge
     edge = np.array([polygon[k], polygon[(k + 1) % len(polygon)]])
+    # The fold line through every outline point RDP let the edge stand for: its tolerance.
+    contour = outer_contour(mask)
+    edge = fit_fold_edge(contour, polygon, k, rdp_tolerance(contour, params.rdp_epsilon_frac))
     place = place_point(pick, edge)
     return UnfoldPlan(
         OK, "", pick_W=frame.to_world(pick, medians[top])[0], place_W=frame.to_world(place)[0],
