@@ -101,7 +101,14 @@ class LoadParams:
     open_width_m: float = 0.10
     closed_width_m: float = 0.0
     carry_height_m: float = 0.05  # the carry runs this far above the pick's clearance ...
-    carry_above_drum_m: float = 0.35  # ... and at least this far above the drum's axis
+    carry_above_drum_m: float = 0.55  # ... and at least this far above the drum's axis
+    # (1.0 m up): a garment pinched at one point then hangs free of the basket, with what
+    # came along with it; carried 20 cm lower, a polo's tail stayed under the pile and
+    # the neighbours dragged along fell on the floor (replays of first loads: README,
+    # "The carry's height")
+    tuck_carry_above_drum_m: float = 0.35  # the tuck-in's hand carries nothing to the
+    # drum, and has nothing to free: carried at 1.0 m too, the door-rim towel of
+    # test_washer_loading_run's drum correction stayed partly out after two tuck-ins
     cartesian_step_m: float = 0.03
     insertion_clearance_m: float = 0.005  # IK keeps the arm this far from everything
     speeds: MotionSpeeds = field(default_factory=MotionSpeeds)
@@ -289,8 +296,8 @@ class LoadPlanner:
         p_touch = p_tips - params.tcp_above_fingertips_m * approach
         p_stand = p_touch - params.tuck_standoff_m * approach
         w_open, w_closed = params.open_width_m, params.closed_width_m
-        carry = self._carry_targets(q_start, drum.p_WO[2] + params.carry_above_drum_m, drum,
-                                    params, w_open)
+        carry = self._carry_targets(q_start, drum.p_WO[2] + params.tuck_carry_above_drum_m,
+                                    drum, params, w_open)
         # the closing axis's sign that needs the least roll (the gripper is symmetric under a
         # half turn about its approach)
         closing = closing if closing @ carry[-1].closing_W >= 0 else -closing
