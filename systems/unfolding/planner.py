@@ -197,7 +197,8 @@ def as_cloud_arrays(cloud, colors=None) -> CloudArrays:
 
 def _segment(cloud: CloudArrays, params: UnfoldParams, info: dict
              ) -> tuple[HeightMap, np.ndarray, np.ndarray, GarmentPoints] | str:
-    """§3.1: (height map, filled mask, polygon, garment points) or the no-garment reason."""
+    """§3.1: (height map, filled mask, its outer contour, polygon, garment points) or the
+    no-garment reason."""
     garment = garment_points(cloud, params)
     if isinstance(garment, str):
         return garment
@@ -224,7 +225,7 @@ def _segment(cloud: CloudArrays, params: UnfoldParams, info: dict
     polygon = approximate_polygon(contour, params.rdp_epsilon_frac)
     polygon = fit_polygon_edges(contour, polygon)
     polygon = offset_polygon(polygon, pixel_boundary_offsets(polygon))
-    return hmap, mask, polygon, garment
+    return hmap, mask, contour, polygon, garment
 
 
 @dataclass(frozen=True)
@@ -306,7 +307,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     info["time_segmentation_s"] = time.perf_counter() - t0
     if isinstance(seg, str):
         return UnfoldPlan.no_garment(seg, **info)
-    hmap, mask, polygon, garment = seg
+    hmap, mask, contour, polygon, garment = seg
     frame = hmap.frame
     H = fill_from_nearest(hmap.height, mask)
     common = dict(frame=frame, height_map=H, mask=mask, polygon_px=polygon,
@@ -373,7 +374,6 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     k = paths[chosen].edge
     edge = np.array([polygon[k], polygon[(k + 1) % len(polygon)]])
     # The fold line through every outline point RDP let the edge stand for: its tolerance.
-    contour = outer_contour(mask)
     edge = fit_fold_edge(contour, polygon, k, rdp_tolerance(contour, params.rdp_epsilon_frac))
     place = place_point(pick, edge)
     return UnfoldPlan(
