@@ -288,12 +288,18 @@ def _detect(detector: CollarDetector, image: DatasetImage, cache: DescriptorCach
 
 
 def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
-            cache: DescriptorCache, training: DescriptorCache | None = None) -> dict:
+            cache: DescriptorCache, training: DescriptorCache | None = None,
+            extra: tuple[list[DatasetImage], DescriptorCache] | None = None) -> dict:
     """Trains one model (the run's negatives and vocabularies; on ``training``'s
     descriptors, default ``cache``'s) and scores it on the test images of every subset (on
-    ``cache``'s), without χ² on the blue polo, and the random baseline."""
+    ``cache``'s), without χ² on the blue polo, and the random baseline. ``extra``: more
+    training images (another dataset's blue polo, with its own descriptor cache) added to
+    the 70 % of the split; the test images stay the same."""
     training = cache if training is None else training
     train, blue_test = split_blue_polo(dataset["blue_polo"])
+    sources = [(im, training) for im in train]
+    if extra is not None:
+        sources += [(im, extra[1]) for im in extra[0]]
     params = CollarParams(
         features=cache.features,
         training=TrainingParams(feature_set=config["feature_set"],
@@ -303,8 +309,8 @@ def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
                           "little")
     t0 = time.perf_counter()
     model = train_collar_detector(
-        [im.sample(bool(training.cloth_mask)) for im in train], params,
-        np.random.default_rng(seed), descriptors=[training.get(im) for im in train])
+        [im.sample(bool(c.cloth_mask)) for im, c in sources], params,
+        np.random.default_rng(seed), descriptors=[c.get(im) for im, c in sources])
     train_s = time.perf_counter() - t0
     detector = CollarDetector(model)
     tests = {"blue_polo": blue_test, **{s: dataset[s] for s in ("others", "mixed")
@@ -313,7 +319,9 @@ def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
     baseline_shapes = window_shapes(np.concatenate([im.boxes for im in train]), 6,
                                     np.random.default_rng(0))
     record = {"config": config["name"], **config, "run": run, "seed": seed,
-              "train_images": [im.index for im in train], "train_time_s": round(train_s, 2),
+              "train_images": [im.index for im in train],
+              "extra_train_images": 0 if extra is None else len(extra[0]),
+              "train_time_s": round(train_s, 2),
               "train_info": {k: v for k, v in model.info.items() if k != "timings"},
               "cloth_mask": cache.cloth_mask, "subsets": {}, "no_chi2": {}, "random": {}}
     for name, images in tests.items():
@@ -326,24 +334,38 @@ def run_one(dataset: dict[str, list[DatasetImage]], config: dict, run: int,
 
 
 def runs(data: Path, configs: list[dict], start: int, count: int, path: Path,
-         cloth_mask: bool | str) -> None:
+         cloth_mask: bool | str, extra_train: Path | None = None) -> None:
     """The (config, run) records (module docstring). With ``cloth_mask`` = SEGMENTED the
-    models train on the label masks (the annotation) and are tested on the segmentation."""
+    models train on the label masks (the annotation) and are tested on the segmentation.
+    ``extra_train``: a dataset folder (another seed) whose blue polo images are added to
+    every run's training set."""
     dataset = load_collar_dataset(data)
     if "blue_polo" not in dataset:
         raise SystemExit(f"{data}: no blue_polo subset (run `benchmarks/collars.py data`)")
     images = [im for ims in dataset.values() for im in ims]
     features = FeatureParams(focal_px=dataset_focal_px(images))
     cache = DescriptorCache(data / ".descriptors", features, cloth_mask)
-    training = DescriptorCache(data / ".descriptors", features, True) \
+    train_mask = True if cloth_mask == SEGMENTED else cloth_mask
+    training = DescriptorCache(data / ".descriptors", features, train_mask) \
         if cloth_mask == SEGMENTED else cache
+    extra = None
+    if extra_train is not None:
+        more = load_collar_dataset(extra_train).get("blue_polo", [])
+        if not more:
+            raise SystemExit(f"{extra_train}: no blue_polo subset to train on")
+        if dataset_focal_px(more) != features.focal_px:
+            raise SystemExit(f"{extra_train}: its camera's focal length "
+                             f"{dataset_focal_px(more)} px is not {data}'s {features.focal_px}")
+        extra = (more, DescriptorCache(extra_train / ".descriptors", features, train_mask))
+    n_extra = 0 if extra is None else len(extra[0])
     done = json.loads(path.read_text()) if path.exists() else []
-    have = {(r["config"], r["run"], r["cloth_mask"]) for r in done}
+    have = {(r["config"], r["run"], r["cloth_mask"], r.get("extra_train_images", 0))
+            for r in done}
     for config in configs:
         for run in range(start, start + count):
-            if (config["name"], run, cloth_mask) in have:
+            if (config["name"], run, cloth_mask, n_extra) in have:
                 continue
-            record = run_one(dataset, config, run, cache, training)
+            record = run_one(dataset, config, run, cache, training, extra)
             done.append(record)
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(done) + "\n")
@@ -593,6 +615,10 @@ def main() -> None:
                         "dataset's label masks in training and testing) or 'segmented' (label "
                         "masks in training, systems.collar.cloth_mask's segmentation in "
                         "testing, as the station does)")
+    r.add_argument("--extra-train", type=Path, default=None,
+                   help="a dataset folder rendered with another seed (`laundry dataset "
+                        "collars --subset blue_polo`): its blue polo images join every run's "
+                        "training set; the test images stay the split's")
     r.add_argument("--file-tag", default="")
     r.add_argument("--results", type=Path, default=RESULTS)
     s = sub.add_parser("summary")
@@ -605,7 +631,8 @@ def main() -> None:
         tag = f"_{args.file_tag}" if args.file_tag else ""
         runs(args.data, configs, args.start_run, args.runs,
              args.results / f"collars_runs{tag}.json",
-             {None: False, "labels": True, SEGMENTED: SEGMENTED}[args.cloth_mask])
+             {None: False, "labels": True, SEGMENTED: SEGMENTED}[args.cloth_mask],
+             args.extra_train)
     else:
         results = getattr(args, "results", RESULTS)
         summary(sorted(results.glob("collars_runs*.json")), results / "collars.json", results)
