@@ -10,7 +10,9 @@ average precision without the χ² layer (Fig. 4d); a random-window baseline; de
 * ``runs``: for each ``--configs`` entry and run ``--start-run`` … ``+ --runs − 1``, trains
   and tests; each (config, run) record is appended to
   ``benchmarks/results/collars_runs{--file-tag}.json`` as it finishes, and finished ones are
-  skipped, so the work can be split over processes and resumed. The dense descriptors
+  skipped, so the work can be split over processes and resumed. ``--extra-train DIR`` adds
+  the blue polo images of another dataset folder (rendered with another seed) to every
+  run's training set; the test images stay the split's. The dense descriptors
   (SIFT + GDH, the slow part) do not depend on the run or configuration: they are computed
   once per image and cached in ``DATA/.descriptors/``.
 * ``summary``: merges the run files into ``benchmarks/results/collars.json`` and draws
