@@ -29,14 +29,18 @@ def chi2_distances(x: ArrayLike, t: ArrayLike) -> FloatArray:
     X, T = _histograms(x, "x"), _histograms(t, "t")
     if X.shape[1] != T.shape[1]:
         raise ValueError(f"x has {X.shape[1]} bins, t {T.shape[1]}")
-    return np.maximum(-additive_chi2_kernel(X, T), 0.0)
+    D = additive_chi2_kernel(X, T)  # −χ²; negated and clipped in place (n·m floats once)
+    np.negative(D, out=D)
+    return np.maximum(D, 0.0, out=D)
 
 
 def chi2_kernel(x: ArrayLike, t: ArrayLike, gamma: float) -> FloatArray:
     """Eq. 4: ``(n, m)`` kernel values exp(−γ χ²(x_i, t_k))."""
     if not (np.isfinite(gamma) and gamma > 0):
         raise ValueError(f"gamma must be a positive finite number, got {gamma!r}")
-    return np.exp(-gamma * chi2_distances(x, t))
+    K = chi2_distances(x, t)
+    K *= -gamma
+    return np.exp(K, out=K)
 
 
 def chi2_gamma(distances: ArrayLike) -> float:

@@ -23,7 +23,7 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GridSearchCV, StratifiedGroupKFold
 from sklearn.svm import SVC
 
-from systems.collar.chi2 import chi2_distances, chi2_gamma
+from systems.collar.chi2 import chi2_distances, chi2_gamma, chi2_kernel
 
 FloatArray = NDArray[np.float64]
 
@@ -59,8 +59,7 @@ class Chi2Svm:
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
         if X.shape[0] == 0:
             return np.zeros(0)
-        K = np.exp(-self.gamma * chi2_distances(X, self.support_vectors))
-        return K @ self.dual_coef + self.intercept
+        return chi2_kernel(X, self.support_vectors, self.gamma) @ self.dual_coef + self.intercept
 
 
 def _folds(y: NDArray[np.int64], groups: NDArray[np.int64], folds: int) -> int:
@@ -122,9 +121,10 @@ def train_chi2_svm(X: ArrayLike, y: ArrayLike, groups: ArrayLike, Cs: tuple[floa
         ValueError: mismatched shapes, a single class, or identical histograms.
     """
     X, y, groups = _check_xy(X, y, groups)
-    D = chi2_distances(X, X)
-    gamma = chi2_gamma(D)
-    K = np.exp(-gamma * D)
+    K = chi2_distances(X, X)
+    gamma = chi2_gamma(K)
+    K *= -gamma  # in place: the n × n distances become the kernel (eq. 4) without a copy
+    np.exp(K, out=K)
     est = SVC(kernel="precomputed", class_weight="balanced" if balanced else None,
               random_state=seed)
     fitted = _grid_search(est, Cs, K, y, groups, folds, seed)
