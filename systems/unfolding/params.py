@@ -82,6 +82,12 @@ class UnfoldParams:
     # ours: the table points whose heights give σ_t lie between noise_gap_m (off the
     # garment's ragged edge and flying pixels) and noise_gap_m + noise_ring_m (near enough
     # to share the garment's distance to the sensor) from the garment, in the plane.
+    # ours: with no layer step found, the garment is "already unfolded" only if its surface
+    # stays this close to a plane (``flatness.surface_relief``, the 95th percentile; at
+    # least 3 × the layer threshold in noisy depth): else it is crumpled, not flat. The
+    # benchmark's 100 flat captures have 1.2–1.5 mm; heaps left by wrong-way actions rise
+    # centimetres.
+    flat_relief_m: float = 0.01
     noise_gap_m: float = 0.01
     noise_ring_m: float = 0.05
     step_band_m: float = 0.015  # ours: width of the bands whose heights measure a border step
@@ -107,6 +113,7 @@ class UnfoldParams:
                     "min_bucket_m", "closing_radius_m", "rdp_epsilon_frac", "gradient_radius_m",
                     "marker_radius_m",
                     "marker_max_step_m", "min_region_area_m2", "min_layer_m", "step_band_m",
+                    "flat_relief_m",
                     "marker_step_fraction",
                     "noise_ring_m", "noise_gap_m",
                     "sample_spacing_m", "max_garment_height_m", "min_garment_area_m2")

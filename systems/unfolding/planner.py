@@ -12,11 +12,13 @@ Statuses:
   least the layer threshold ``max(min_layer_m, noise_sigma_factor · σ_t)``, σ_t the depth
   noise measured on the table around the garment (``garment_points.plane_noise``): one thin
   layer with noise-free depth, more on a noisy frame; a garment whose clustering finds a
-  single region is flat too;
+  single region is flat too, if its surface lies in a plane (``flat_relief_m``,
+  :func:`~systems.unfolding.flatness.surface_relief`);
 * ``"no garment"``: no cluster above the working plane (an empty or all-NaN cloud, no
   horizontal plane, nothing above it, or a mask smaller than ``min_garment_area_m2``);
-* ``"failed"``: a stage found no answer on a folded garment (no polygon, no valid candidate
-  path, no contour crossing); the stage booleans say which.
+* ``"failed"``: a stage found no answer on a folded garment (no polygon, no layer step on a
+  garment that is not flat — a crumpled heap —, no valid candidate path, no contour
+  crossing); the stage booleans say which.
 
 Pixels ``*_px`` are ``[row, col]`` in the height map's grid (``plan.frame``, the grid of the
 pictures; continuous, pixel centres at integers); ``*_W`` are world points [m]. The pick
@@ -44,6 +46,7 @@ from systems.unfolding.clustering import (
     normalise_to_8bit,
     watershed_regions,
 )
+from systems.unfolding.flatness import surface_relief
 from systems.unfolding.garment_points import GarmentPoints, garment_points, plane_noise
 from systems.unfolding.height_map import (
     HeightMap,
@@ -342,12 +345,27 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
         return UnfoldPlan(FAILED, "clustering: no region", segmentation=True, **images,
                           **common)
     if rise < threshold:
+        relief = surface_relief(H, mask)
+        median_m = float(np.median(H[mask & np.isfinite(H)]))
+        info.update(relief_m=relief, median_height_m=median_m)
+        flat_limit = max(params.flat_relief_m, 3.0 * threshold)
+        if relief > flat_limit:
+            return UnfoldPlan(
+                FAILED,
+                f"clustering: no region rises a layer above another (the highest "
+                f"{1000 * rise:.1f} mm < {1000 * threshold:.1f} mm), yet the garment is not "
+                f"flat: its surface departs {1000 * relief:.1f} mm from a plane (95th "
+                f"percentile; a flat garment stays within {1000 * flat_limit:.1f} mm): "
+                "crumpled, no fold on top to undo",
+                segmentation=True, clustering=True, **images, **common)
         return UnfoldPlan(
             ALREADY_UNFOLDED,
             f"the highest region rises {1000 * rise:.1f} mm above the lowest region "
             f"(< the layer threshold {1000 * threshold:.1f} mm = max(min_layer_m, "
             f"{params.noise_sigma_factor:g} × the table's depth noise "
-            f"{1000 * info['plane_sigma_m']:.2f} mm)): nothing lies folded on top",
+            f"{1000 * info['plane_sigma_m']:.2f} mm)) and the surface lies within "
+            f"{1000 * relief:.1f} mm of a plane (median height {1000 * median_m:.1f} mm): "
+            "nothing lies folded on top",
             segmentation=True, clustering=True, **images, **common)
 
     # §3.3 pick and place

@@ -13,6 +13,7 @@ from hypothesis.extra import numpy as hnp
 
 from systems.unfolding import (
     ALREADY_UNFOLDED,
+    FAILED,
     NO_GARMENT,
     OK,
     UnfoldParams,
@@ -128,6 +129,23 @@ def test_flat_garment_is_already_unfolded():
     assert plan.segmentation_image.size and plan.clusters_image.size
     assert plan.paths_image.size == 0
     assert abs(plan.info["rise_m"]) < plan.info["height_range_m"][1]
+
+
+def test_a_heap_without_a_layer_step_is_not_already_unfolded():
+    """A garment crumpled into a smooth heap (6 cm high) shows no layer step; it is not flat,
+    so the plan fails at clustering and says why, instead of "already unfolded"."""
+    grid = scenes.flat_rectangle()
+    on = grid[..., 2] > 0.5 * scenes.LAYER_M
+    r2 = (grid[..., 0] - 0.2) ** 2 + (grid[..., 1] - 0.15) ** 2
+    grid[..., 2][on] += 0.06 * np.exp(-r2[on] / (2 * 0.06**2))
+    plan = plan_unfold(grid)
+    assert plan.status == FAILED, plan.reason
+    assert "not flat" in plan.reason
+    assert plan.stages == {"segmentation": True, "clustering": True, "pick_place": False}
+    assert plan.info["relief_m"] > UnfoldParams().flat_relief_m
+    assert np.isnan(plan.pick_W).all()
+    flat = plan_unfold(scenes.flat_rectangle())
+    assert flat.info["relief_m"] < 0.1 * UnfoldParams().flat_relief_m
 
 
 def test_a_flat_garment_with_a_low_bump_is_still_unfolded():
