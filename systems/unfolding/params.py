@@ -79,15 +79,15 @@ class UnfoldParams:
     # (its folded layers lie ≥ 4 mm apart, ≈ 3.5 mm after settling; systems/cloth/scenes.py
     # ``fold_radius``) and about two thicknesses of a jersey knit (≈ 1 mm).
     min_layer_m: float = 0.002
-    # ours: the table points whose heights give σ_t lie between noise_gap_m (off the
-    # garment's ragged edge and flying pixels) and noise_gap_m + noise_ring_m (near enough
-    # to share the garment's distance to the sensor) from the garment, in the plane.
     # ours: with no layer step found, the garment is "already unfolded" only if its surface
     # stays this close to a plane (``flatness.surface_relief``, the 95th percentile; at
     # least 3 × the layer threshold in noisy depth): else it is crumpled, not flat. The
     # benchmark's 100 flat captures have 1.2–1.5 mm; heaps left by wrong-way actions rise
     # centimetres.
     flat_relief_m: float = 0.01
+    # ours: the table points whose heights give σ_t lie between noise_gap_m (off the
+    # garment's ragged edge and flying pixels) and noise_gap_m + noise_ring_m (near enough
+    # to share the garment's distance to the sensor) from the garment, in the plane.
     noise_gap_m: float = 0.01
     noise_ring_m: float = 0.05
     step_band_m: float = 0.015  # ours: width of the bands whose heights measure a border step
