@@ -357,7 +357,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
                 f"flat: its surface departs {1000 * relief:.1f} mm from a plane (95th "
                 f"percentile; a flat garment stays within {1000 * flat_limit:.1f} mm): "
                 "crumpled, no fold on top to undo",
-                segmentation=True, clustering=True, **images, **common)
+                segmentation=True, **images, **common)
         return UnfoldPlan(
             ALREADY_UNFOLDED,
             f"the highest region rises {1000 * rise:.1f} mm above the lowest region "

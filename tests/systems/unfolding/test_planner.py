@@ -140,8 +140,8 @@ def test_a_heap_without_a_layer_step_is_not_already_unfolded():
     grid[..., 2][on] += 0.06 * np.exp(-r2[on] / (2 * 0.06**2))
     plan = plan_unfold(grid)
     assert plan.status == FAILED, plan.reason
-    assert "not flat" in plan.reason
-    assert plan.stages == {"segmentation": True, "clustering": True, "pick_place": False}
+    assert plan.reason.startswith("clustering:") and "not flat" in plan.reason
+    assert plan.stages == {"segmentation": True, "clustering": False, "pick_place": False}
     assert plan.info["relief_m"] > UnfoldParams().flat_relief_m
     assert np.isnan(plan.pick_W).all()
     flat = plan_unfold(scenes.flat_rectangle())
