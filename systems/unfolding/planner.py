@@ -199,7 +199,7 @@ def as_cloud_arrays(cloud, colors=None) -> CloudArrays:
 
 
 def _segment(cloud: CloudArrays, params: UnfoldParams, info: dict
-             ) -> tuple[HeightMap, np.ndarray, np.ndarray, GarmentPoints] | str:
+             ) -> tuple[HeightMap, np.ndarray, np.ndarray, np.ndarray, GarmentPoints] | str:
     """§3.1: (height map, filled mask, its outer contour, polygon, garment points) or the
     no-garment reason."""
     garment = garment_points(cloud, params)
@@ -390,7 +390,6 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
             paths_image=paths_picture(D, labels, polygon, paths, chosen, None, None),
             paths=tuple(paths), chosen_path=chosen, **images, **common)
     k = paths[chosen].edge
-    edge = np.array([polygon[k], polygon[(k + 1) % len(polygon)]])
     # The fold line through every outline point RDP let the edge stand for: its tolerance.
     edge = fit_fold_edge(contour, polygon, k, rdp_tolerance(contour, params.rdp_epsilon_frac))
     place = place_point(pick, edge)
