@@ -8,9 +8,18 @@ finger gap can be pinched: the pad region starts ``pad_clearance_m`` above the f
 (the rounded tip and the pad's lower lip push lower material aside), and the fingertips
 cannot pass through the surface the cloth lies on (the rigid simulation keeps them out, so
 the caller places G where the arm and fingers really are; `fingertips_inside` names any
-shape a given pose would put them in). Closing on flat cloth, whose
-particles sit t/2 above the table, therefore catches nothing; closing across a wrinkle, a
-fold or a loose edge catches the particles inside the pad region.
+shape a given pose would put them in). A particle is a ball of radius t/2 (half the cloth
+thickness): it is in the gap when the ball reaches into the pad region, which also takes the
+particles the closing pads pushed ahead of them (the collision keeps them t/2 off the pad
+faces). Closing on flat cloth, whose particles sit t/2 above the table, therefore catches
+nothing; closing across a wrinkle, a fold or a loose edge catches the particles inside the
+pad region.
+
+The particles are a few centimetres apart, wider than the gap, so a sheet can cross the pad
+region with no particle in it. The pads then squeeze the triangles that cross it (the
+separating-axis test, `systems.cloth.triangle_box`, against the region grown by the
+triangle's t/2), and their corners are pinched where they are: the element the pads hold
+moves with them.
 
 Slip: the pads are soft, so the grip force F is shared between pad-on-cloth and pad-on-pad
 contact in proportion to the pad area the cloth covers; a pinched fold is two layers, so
@@ -35,6 +44,7 @@ from scipy.sparse.csgraph import dijkstra
 from systems.cloth.colliders import Colliders, signed_distance
 from systems.cloth.model import ClothModel
 from systems.cloth.state import ClothState
+from systems.cloth.triangle_box import triangles_overlapping_box
 from systems.cloth.validation import check_nonnegative, check_pose, check_positive
 
 
@@ -102,19 +112,47 @@ class Pinch:
         return len(self.indices) == 0
 
 
-def particles_in_gripper_gap(positions: np.ndarray, X_WG: np.ndarray,
-                             gripper: GripperGeometry, opening_m: float) -> np.ndarray:
-    """Indices of the particles inside the pad region between fingers ``opening_m`` apart."""
-    X_WG = check_pose("X_WG", X_WG)
+def _pad_region_G(gripper: GripperGeometry, opening_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and half-extents, in G, of the pad region between fingers ``opening_m`` apart."""
     check_nonnegative("opening_m", opening_m)
-    p_G = (positions - X_WG[:3, 3]) @ X_WG[:3, :3]
-    inside = (
-        (np.abs(p_G[:, 0]) <= 0.5 * gripper.pad_width_m)
-        & (np.abs(p_G[:, 1]) <= 0.5 * min(opening_m, gripper.max_opening_m))
-        & (p_G[:, 2] >= gripper.pad_clearance_m)
-        & (p_G[:, 2] <= gripper.pad_length_m)
-    )
+    z0, z1 = gripper.pad_clearance_m, gripper.pad_length_m
+    half = np.array([0.5 * gripper.pad_width_m, 0.5 * min(opening_m, gripper.max_opening_m),
+                     0.5 * (z1 - z0)])
+    return np.array([0.0, 0.0, 0.5 * (z0 + z1)]), half
+
+
+def particles_in_gripper_gap(positions: np.ndarray, X_WG: np.ndarray,
+                             gripper: GripperGeometry, opening_m: float,
+                             radius_m: np.ndarray | float = 0.0) -> np.ndarray:
+    """Indices of the particles (balls of ``radius_m``, per particle or one for all) that
+    reach into the pad region between fingers ``opening_m`` apart."""
+    X_WG = check_pose("X_WG", X_WG)
+    center, half = _pad_region_G(gripper, opening_m)
+    p_G = (np.asarray(positions, dtype=float) - X_WG[:3, 3]) @ X_WG[:3, :3]
+    r = np.broadcast_to(np.asarray(radius_m, dtype=float), (len(p_G),))[:, None]
+    inside = np.all(np.abs(p_G - center) <= half + r, axis=1)
     return np.nonzero(inside)[0]
+
+
+def sheet_in_gripper_gap(model: ClothModel, positions: np.ndarray, X_WG: np.ndarray,
+                         gripper: GripperGeometry, opening_m: float) -> np.ndarray:
+    """Indices of the corners of the triangles that cross the pad region grown by the
+    triangle's t/2 (module docstring), sorted."""
+    X_WG = check_pose("X_WG", X_WG)
+    center, half = _pad_region_G(gripper, opening_m)
+    p_G = (np.asarray(positions, dtype=float) - X_WG[:3, 3]) @ X_WG[:3, :3]
+    tri = model.mesh.triangles
+    corners = p_G[tri]
+    edge = np.linalg.norm(corners - corners[:, [1, 2, 0]], axis=2).max(axis=1)
+    r = 0.5 * model.thickness[tri].max(axis=1)
+    # Only triangles with a corner within reach of the region can cross it.
+    near = np.linalg.norm(corners - center, axis=2).min(axis=1) <= np.linalg.norm(half) + edge + r
+    k = np.nonzero(near)[0]
+    crossing = np.zeros(len(tri), dtype=bool)
+    for radius in np.unique(r[k]):  # one grown box per thickness (one per fabric)
+        same = k[r[k] == radius]
+        crossing[same] = triangles_overlapping_box(corners[same], center, half + radius)
+    return np.unique(tri[crossing])
 
 
 def pinch_capacity_N(model: ClothModel, indices: np.ndarray, gripper: GripperGeometry,
@@ -154,16 +192,21 @@ def close_gripper(model: ClothModel, state: ClothState, X_WG: np.ndarray,
                   frame: int = 0) -> Pinch:
     """Close fingers that were ``opening_m`` apart: pinch what is in the gap.
 
-    The pinched particles are squeezed onto the mid-plane (y = 0 of G, within the cloth
-    thickness) and from then on move with G. Returns an empty `Pinch` when nothing rose into
-    the gap.
+    The particles in the gap are squeezed onto the mid-plane (y = 0 of G, within the cloth
+    thickness); where none is, the corners of the triangles crossing the gap are pinched
+    where they are (module docstring). From then on they move with G. Returns an empty
+    `Pinch` when no cloth rose into the gap.
     """
     X_WG = check_pose("X_WG", X_WG)
     positions = state.positions
-    idx = particles_in_gripper_gap(positions, X_WG, gripper, opening_m)
+    idx = particles_in_gripper_gap(positions, X_WG, gripper, opening_m, 0.5 * model.thickness)
+    squeezed = len(idx) > 0
+    if not squeezed:
+        idx = sheet_in_gripper_gap(model, positions, X_WG, gripper, opening_m)
     p_G = (positions[idx] - X_WG[:3, 3]) @ X_WG[:3, :3]
-    half_t = 0.5 * model.thickness[idx]
-    p_G[:, 1] = np.clip(p_G[:, 1], -half_t, half_t)
+    if squeezed:
+        half_t = 0.5 * model.thickness[idx]
+        p_G[:, 1] = np.clip(p_G[:, 1], -half_t, half_t)
     ti, ta, tl = tethers(model, state.rest_length, idx)
     # A tether only stops further stretch: a cloth that settled a little stretched (XPBD's
     # compliance under gravity and friction) is not yanked back at the moment of the pinch.

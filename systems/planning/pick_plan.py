@@ -10,7 +10,8 @@ vertical line through the grasp point:
 2. *pre-grasp*: ``approach_height_m`` above the grasp point (the paper's 10 cm);
 3. *grasp*: the fingertips ``grasp_depth_m`` below the surface point, so that the wrinkle
    rises into the finger gap — never lower than ``min_tcp_z_m`` (the bin floor plus the
-   finger clearance); the gripper closes here;
+   finger clearance); the arm waits ``settle_s`` with the fingers open (the joint driver
+   dips below the end of a descent before it settles), then the gripper closes here;
 4. *lift*: ``lift_height_m`` straight up, then held for ``hold_s``.
 
 The tool points become joint knots by `systems.planning.tool_path.follow_tool_targets` (Drake
@@ -36,7 +37,7 @@ from systems.planning.tool_path import (
 )
 
 # Phase names, in order.
-PHASES = ("move_over", "approach", "descend", "close", "lift", "hold")
+PHASES = ("move_over", "approach", "descend", "settle", "close", "lift", "hold")
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,10 @@ class PickParams:
     min_tcp_z_m: float = -np.inf
     lift_height_m: float = 0.30
     hold_s: float = 2.0
+    # With the default inverse-dynamics driver (kp 100) the fingertips end a 0.2 m/s
+    # descent 7 mm low and are back within 1 mm after about 0.4 s (unfolding, towel seed
+    # 3001): a grasp whose depth matters to the millimetre waits before it closes.
+    settle_s: float = 0.0
     close_s: float = 0.8
     open_width_m: float = 0.10
     closed_width_m: float = 0.0
@@ -63,8 +68,8 @@ class PickParams:
                      "tool_speed_m_s", "min_segment_s", "cartesian_step_m"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"PickParams.{name} must be > 0, got {getattr(self, name)}")
-        if self.hold_s < 0 or self.grasp_depth_m < 0:
-            raise ValueError("PickParams: hold_s and grasp_depth_m must be >= 0")
+        if self.hold_s < 0 or self.grasp_depth_m < 0 or self.settle_s < 0:
+            raise ValueError("PickParams: hold_s, settle_s and grasp_depth_m must be >= 0")
 
     @property
     def speeds(self) -> MotionSpeeds:
@@ -102,6 +107,8 @@ def pick_targets(p_WG: np.ndarray, R_WG: np.ndarray, params: PickParams
     else:
         targets.append(ToolTarget("move_over", p_pre, approach, closing, w_open, free=True))
     targets += moving("descend", line_points(p_pre, p_grasp, step), w_open)
+    if params.settle_s > 0:
+        targets.append(ToolTarget("settle", None, width_m=w_open, dwell_s=params.settle_s))
     targets.append(ToolTarget("close", None, width_m=w_closed, dwell_s=params.close_s))
     targets += moving("lift", line_points(p_grasp, p_lift, step), w_closed)
     if params.hold_s > 0:

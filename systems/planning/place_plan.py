@@ -36,7 +36,7 @@ from systems.planning.tool_path import (
     line_points,
 )
 
-PHASES = ("move_over", "descend", "close", "lift", "lower", "release", "retreat")
+PHASES = ("move_over", "descend", "settle", "close", "lift", "lower", "release", "retreat")
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,11 @@ class PlaceParams:
     motion."""
 
     pick: PickParams = field(default_factory=lambda: PickParams(
-        grasp_depth_m=0.0, lift_height_m=0.12, hold_s=0.0, open_width_m=0.08))
+        grasp_depth_m=0.0, lift_height_m=0.12, hold_s=0.0, settle_s=0.5, open_width_m=0.08))
+    # The fingertips close no lower than this above the table: over a single thin layer
+    # lying there (a shirt's two plies 1.2 mm, denim 1.6 mm), whose particles then stay out
+    # of the gap (`systems.cloth.grasp`: a particle reaches t/2 into it).
+    min_fingertip_height_m: float = 0.002
     place_height_m: float = 0.02  # fingertips above the table when the gripper opens
     release_s: float = 0.6
     # The gripper opens only this far to let go (wider than the cloth's release width,
@@ -60,8 +64,8 @@ class PlaceParams:
     max_place_tilt_deg: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("place_height_m", "release_s", "release_width_m", "clear_m", "retreat_m",
-                     "max_place_tilt_deg"):
+        for name in ("min_fingertip_height_m", "place_height_m", "release_s",
+                     "release_width_m", "clear_m", "retreat_m", "max_place_tilt_deg"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"PlaceParams.{name} must be > 0, got {getattr(self, name)}")
 
@@ -108,16 +112,16 @@ def pick_place_targets(pick_W: np.ndarray, place_W: np.ndarray, table_z_m: float
     top is at ``table_z_m``; or the reason there is none.
 
     The fingertips close ``pick.grasp_depth_m`` below ``pick_W`` (the top of the picked
-    layer), never below the table plus 1 mm: the closing fingers gather the top layer's
-    edge into the gap and pass over the layer beneath (closing lower catches both and drags
-    the whole garment)."""
+    layer), never below the table plus ``min_fingertip_height_m``: the closing fingers
+    gather the top layer's edge into the gap and pass over the layer beneath (closing lower
+    catches both and drags the whole garment)."""
     pick_W = np.asarray(pick_W, float).reshape(3)
     place_W = np.asarray(place_W, float).reshape(3)
     if not (np.all(np.isfinite(pick_W)) and np.all(np.isfinite(place_W))):
         return f"pick {pick_W} or place {place_W} is not a finite point"
     R = grasp_frame(pick_W, place_W)
     tcp_off = params.pick.tcp_above_fingertips_m
-    pick = replace(params.pick, min_tcp_z_m=table_z_m + 0.001 + tcp_off)
+    pick = replace(params.pick, min_tcp_z_m=table_z_m + params.min_fingertip_height_m + tcp_off)
     targets = pick_targets(pick_W, R, pick)
     if isinstance(targets, str):
         return targets

@@ -220,10 +220,13 @@ class UnfoldSequencer(LeafSystem):
         if status.actions >= self._max_actions:
             return finish(f"{self._max_actions} actions made (the limit)")
         start = time.perf_counter()
+        # The fingertips close into the picked flap: the plan's depth below its surface.
+        params = replace(self._params, pick=replace(self._params.pick,
+                                                    grasp_depth_m=plan.pick_depth_m))
         for place_W in shortened_places(plan.pick_W, plan.place_W, PLACE_FRACTIONS):
             self._plant.SetPositions(self._plant_context, self._arm, q)
             motion = plan_pick_place(self._plant, self._plant_context, self._arm, self._tcp,
-                                     plan.pick_W, place_W, self._table_z, self._params)
+                                     plan.pick_W, place_W, self._table_z, params)
             if motion.success:
                 break
         motion_s = time.perf_counter() - start

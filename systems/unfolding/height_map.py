@@ -129,14 +129,33 @@ def map_frame(garment: GarmentPoints, cell_m: float, pad_cells: int,
                                                                              int(cols)))
 
 
-def bucket_height_map(garment: GarmentPoints, frame: MapFrame) -> HeightMap:
-    """The height map and occupancy of §3.1: each bucket records the highest garment point
-    (largest height above the plane) falling into it, and whether any point does."""
+def _bucket_of_points(garment: GarmentPoints, frame: MapFrame) -> np.ndarray:
+    """(N,) flat index (row · cols + col) of the bucket each garment point falls into."""
     rc, _ = frame.to_map(garment.points_W)
     rows, cols = frame.shape
     r = np.clip(np.floor(rc[:, 0] + 0.5).astype(np.int64), 0, rows - 1)
     c = np.clip(np.floor(rc[:, 1] + 0.5).astype(np.int64), 0, cols - 1)
-    cell = r * cols + c
+    return r * cols + c
+
+
+def region_surface_height(garment: GarmentPoints, frame: MapFrame, region: np.ndarray
+                          ) -> float:
+    """The median height above the plane of the garment points in the buckets of
+    ``region`` (bool, the map's shape): the region's surface. The height map's per-bucket
+    maxima lie above it by about the depth noise (the largest of a bucket's samples). NaN
+    when no point falls into the region."""
+    region = np.asarray(region, dtype=bool)
+    if region.shape != frame.shape:
+        raise ValueError(f"region has shape {region.shape}, the map {frame.shape}")
+    inside = region.ravel()[_bucket_of_points(garment, frame)]
+    return float(np.median(garment.heights[inside])) if inside.any() else float("nan")
+
+
+def bucket_height_map(garment: GarmentPoints, frame: MapFrame) -> HeightMap:
+    """The height map and occupancy of §3.1: each bucket records the highest garment point
+    (largest height above the plane) falling into it, and whether any point does."""
+    rows, cols = frame.shape
+    cell = _bucket_of_points(garment, frame)
     order = np.lexsort((-garment.heights, cell))  # by bucket, highest first
     first = order[np.r_[True, cell[order][1:] != cell[order][:-1]]]
     height = np.full(rows * cols, np.nan)

@@ -22,8 +22,10 @@ Statuses:
 
 Pixels ``*_px`` are ``[row, col]`` in the height map's grid (``plan.frame``, the grid of the
 pictures; continuous, pixel centres at integers); ``*_W`` are world points [m]. The pick
-point's height is the highest region's median height above the plane (the top layer's
-surface); the place point and the fold edge lie on the working plane.
+point's height is the top layer's surface: the median height above the plane of the garment
+points in the highest region (`height_map.region_surface_height`; the height map's
+per-bucket maxima, whose medians the clustering compares, lie above it by about the depth
+noise); the place point and the fold edge lie on the working plane.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ from systems.unfolding.height_map import (
     bucket_height_map,
     map_frame,
     point_spacing,
+    region_surface_height,
 )
 from systems.unfolding.outline import (
     approximate_polygon,
@@ -95,9 +98,12 @@ class UnfoldPlan:
     """The result of :func:`plan_unfold` (see the module docstring for statuses and units).
 
     Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,);
-    ``pick_px``, ``place_px`` (2,); ``fold_edge_px`` (2, 2) and ``fold_edge_W`` (2, 3), the
-    fold edge's two endpoints; the stage booleans ``segmentation`` (a garment polygon),
-    ``clustering`` (a highest region) and ``pick_place`` (a pick and place point); the
+    ``pick_px``, ``place_px`` (2,); ``pick_depth_m``, how far below ``pick_W`` (the top
+    layer's surface) the fingertips close: half the layer step the clustering measured
+    (``rise``), into the picked flap and clear of the layer beneath; ``fold_edge_px``
+    (2, 2) and ``fold_edge_W`` (2, 3), the fold edge's two endpoints; the stage booleans
+    ``segmentation`` (a garment polygon), ``clustering`` (a highest region) and
+    ``pick_place`` (a pick and place point); the
     diagnostic pictures ``segmentation_image``, ``clusters_image``, ``paths_image`` (BGR
     uint8, (0, 0, 3) when the stage did not run); and for debugging and scoring the
     ``frame``, ``height_map`` (m, NaN off the mask), ``mask``, ``labels``, ``clustered``
@@ -112,6 +118,7 @@ class UnfoldPlan:
     place_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     pick_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
     place_px: np.ndarray = field(default_factory=lambda: _NAN2.copy())
+    pick_depth_m: float = 0.0
     fold_edge_px: np.ndarray = field(default_factory=lambda: np.full((2, 2), np.nan))
     fold_edge_W: np.ndarray = field(default_factory=lambda: np.full((2, 3), np.nan))
     segmentation: bool = False
@@ -393,8 +400,11 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     # The fold line through every outline point RDP let the edge stand for: its tolerance.
     edge = fit_fold_edge(contour, polygon, k, rdp_tolerance(contour, params.rdp_epsilon_frac))
     place = place_point(pick, edge)
+    surface = region_surface_height(garment, frame, region)
+    info["pick_surface_m"] = surface = surface if np.isfinite(surface) else float(medians[top])
     return UnfoldPlan(
-        OK, "", pick_W=frame.to_world(pick, medians[top])[0], place_W=frame.to_world(place)[0],
+        OK, "", pick_W=frame.to_world(pick, surface)[0], place_W=frame.to_world(place)[0],
+        pick_depth_m=0.5 * rise,
         pick_px=pick, place_px=place, fold_edge_px=edge, fold_edge_W=frame.to_world(edge),
         segmentation=True, clustering=True, pick_place=True,
         paths_image=paths_picture(D, labels, polygon, paths, chosen, pick, place),

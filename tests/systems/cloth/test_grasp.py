@@ -98,3 +98,43 @@ def test_a_one_particle_pinch_on_a_heavy_towel_slips():
     light = hang_by_corner(GARMENTS["towel"], X_WG, colliders, X_WS, grip_force_N=40.0,
                            settle_s=0.3)
     assert not light.ground_truth["slipped"] and len(light.pinches) == 1
+
+
+FLUSH = replace(GRIPPER, pad_clearance_m=0.0)  # pads flush with the fingertips
+
+
+def _flat_towel():
+    model = build_model([GARMENTS["towel"]])
+    t = float(model.thickness.max())
+    x = np.column_stack([model.mesh.uv, np.full(model.n_particles, TABLE_TOP_Z + 0.5 * t)])
+    return model, ClothState.at_rest(model, x), t
+
+
+def test_a_sheet_crossing_the_gap_between_its_particles_is_pinched_where_it_lies():
+    model, state, t = _flat_towel()
+    tri = model.mesh.triangles[len(model.mesh.triangles) // 2]
+    c = state.positions[tri].mean(axis=0)
+    X_WG = _gripper_pose(c[0], c[1], TABLE_TOP_Z)  # fingertips on the table
+    opening = 0.004  # narrower than the particle spacing: no particle between the pads
+    assert len(particles_in_gripper_gap(state.positions, X_WG, FLUSH, opening,
+                                        0.5 * model.thickness)) == 0
+    pinch = close_gripper(model, state, X_WG, FLUSH, opening, 40.0)
+    assert set(tri) <= set(pinch.indices.tolist())
+    # Not squeezed onto the mid-plane: the corners stay where they lie.
+    p_W = pinch.offsets_F @ X_WG[:3, :3].T + X_WG[:3, 3]
+    assert np.allclose(p_W, state.positions[pinch.indices])
+    # The same sheet one thickness under the fingertips does not reach into the gap.
+    lifted = _gripper_pose(c[0], c[1], TABLE_TOP_Z + 1.01 * t)
+    assert close_gripper(model, state, lifted, FLUSH, opening, 40.0).empty
+
+
+def test_a_particle_the_pad_pushed_ahead_of_it_is_in_the_gap():
+    """The collision keeps a particle t/2 off the pad face: it is touching the pad."""
+    X_WG = _gripper_pose(0.0, 0.0, TABLE_TOP_Z)
+    opening, r = 0.012, 0.002
+    # Closing along world x: the pad faces lie at x = ±opening/2.
+    on_face = np.array([[0.5 * opening + r, 0.0, TABLE_TOP_Z + 0.01]])
+    beyond = on_face + np.array([[1.1 * r, 0.0, 0.0]])
+    assert particles_in_gripper_gap(on_face, X_WG, FLUSH, opening, r).tolist() == [0]
+    assert particles_in_gripper_gap(beyond, X_WG, FLUSH, opening, r).tolist() == []
+    assert particles_in_gripper_gap(on_face, X_WG, FLUSH, opening).tolist() == []

@@ -1,5 +1,7 @@
 """The top-down pick plan on the bin-picking station's planning model."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -60,6 +62,24 @@ def test_pick_goes_down_the_vertical_line_with_the_fingers_across_the_wrinkle(se
     assert plan.width_at(plan.duration_s + 1.0) == params.closed_width_m
     assert plan.duration_s - plan.times_s[-2] == pytest.approx(params.hold_s)
     assert plan.phase_at(plan.duration_s + 0.1) == "done"
+
+
+def test_with_a_settle_time_the_arm_waits_open_at_the_grasp_before_closing(setup):
+    _model, plant, params = setup
+    params = replace(params, settle_s=0.5)
+    context = plant.CreateDefaultContext()
+    arm = plant.GetModelInstanceByName("arm")
+    tcp = plant.GetFrameByName("grasp_center", plant.GetModelInstanceByName("gripper"))
+    R = grasp_rotation(np.array([1.0, 0, 0]), np.array([0, 0, 1.0]))
+    result = plan_pick(plant, context, arm, tcp, [0.50, 0.08, 0.50], R, params)
+    assert result.success, result.reason
+    plan = result.plan
+    phases = list(plan.phase_of_knot)
+    k = phases.index("settle")
+    assert phases[k - 1] == "descend" and phases[k + 1] == "close"
+    assert plan.times_s[k] - plan.times_s[k - 1] == pytest.approx(0.5)
+    assert np.array_equal(plan.q_knots[k], plan.q_knots[k - 1]), "the arm holds still"
+    assert plan.width_at(plan.times_s[k] - 0.01) == params.open_width_m
 
 
 def test_grasp_below_the_basket_floor_is_clamped_to_the_finger_clearance(setup):

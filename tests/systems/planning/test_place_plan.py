@@ -122,10 +122,10 @@ def test_the_fingertips_close_at_the_top_of_the_picked_layer_never_in_the_table(
     def close_z(pick_z):
         targets = pick_place_targets(np.array([0.55, 0.08, pick_z]), place, table_z, params)
         i = [t.phase for t in targets].index("close")
-        return targets[i - 1].p_WT[2]
+        return next(t.p_WT[2] for t in reversed(targets[:i]) if t.p_WT is not None)
 
     assert close_z(table_z + 0.008) == pytest.approx(table_z + 0.008 + tip)
-    assert close_z(table_z - 0.01) == pytest.approx(table_z + 0.001 + tip)
+    assert close_z(table_z - 0.01) == pytest.approx(table_z + params.min_fingertip_height_m + tip)
 
 
 def test_the_fold_over_arc_never_pulls_on_the_fold():

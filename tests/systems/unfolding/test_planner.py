@@ -54,6 +54,8 @@ def _check_unfold(scene: scenes.Scene, plan, tol_cells: float = 1.0,
     inset = UnfoldParams().pick_inset_m
     assert abs(np.linalg.norm(pick - scene.flap[2]) - inset) < 1.5 * cell
     assert plan.pick_W[2] == pytest.approx(pick_height_m, abs=0.002)
+    # The fingertips close half a layer down: into the flap, above the layer beneath.
+    assert plan.pick_depth_m == pytest.approx(0.5 * scenes.LAYER_M, abs=0.001)
     # The place point is the pick's mirror about the true fold edge, on the table, off the
     # garment.
     mirrored = scenes.mirror(pick, scene.fold_a, scene.fold_b)
@@ -65,6 +67,16 @@ def _check_unfold(scene: scenes.Scene, plan, tol_cells: float = 1.0,
         np.testing.assert_allclose(plan.frame.to_map(p_W)[0][0], px, atol=1e-9)
     np.testing.assert_allclose(plan.frame.to_map(plan.fold_edge_W)[0], plan.fold_edge_px,
                                atol=1e-9)
+
+
+def test_the_pick_height_is_the_top_layers_surface_not_its_buckets_highest_samples():
+    """With 2 mm depth noise the per-bucket maxima sit ~2 mm above the flap's surface (16
+    mm); the pick height, the median of the region's raw points, does not."""
+    plan = plan_unfold(scenes.edge_flap(noise_m=0.002, seed=1).grid_W)
+    assert plan.status == OK, plan.reason
+    assert plan.info["highest_median_m"] > 2 * scenes.LAYER_M + 0.0015
+    assert plan.pick_W[2] == pytest.approx(2 * scenes.LAYER_M, abs=0.0005)
+    assert plan.info["pick_surface_m"] == pytest.approx(2 * scenes.LAYER_M, abs=0.0005)
 
 
 def test_flap_folded_over_an_edge(edge_scene, edge_plan):
