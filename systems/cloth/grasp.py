@@ -136,8 +136,9 @@ def particles_in_gripper_gap(positions: np.ndarray, X_WG: np.ndarray,
 
 def sheet_in_gripper_gap(model: ClothModel, positions: np.ndarray, X_WG: np.ndarray,
                          gripper: GripperGeometry, opening_m: float) -> np.ndarray:
-    """Indices of the corners of the triangles that cross the pad region grown by the
-    triangle's t/2 (module docstring), sorted."""
+    """Indices of the corners, at the pads' height, of the triangles that cross the pad
+    region grown by the triangle's t/2 (module docstring), sorted. A corner below the
+    fingertips (a triangle rising from a layer beneath to a wrinkle) is not held."""
     X_WG = check_pose("X_WG", X_WG)
     center, half = _pad_region_G(gripper, opening_m)
     p_G = (np.asarray(positions, dtype=float) - X_WG[:3, 3]) @ X_WG[:3, :3]
@@ -152,7 +153,10 @@ def sheet_in_gripper_gap(model: ClothModel, positions: np.ndarray, X_WG: np.ndar
     for radius in np.unique(r[k]):  # one grown box per thickness (one per fabric)
         same = k[r[k] == radius]
         crossing[same] = triangles_overlapping_box(corners[same], center, half + radius)
-    return np.unique(tri[crossing])
+    idx = np.unique(tri[crossing])
+    r_i = 0.5 * model.thickness[idx]
+    at_pads = np.abs(p_G[idx, 2] - center[2]) <= half[2] + r_i
+    return idx[at_pads]
 
 
 def pinch_capacity_N(model: ClothModel, indices: np.ndarray, gripper: GripperGeometry,
