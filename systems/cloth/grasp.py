@@ -18,8 +18,9 @@ pad region.
 The particles are a few centimetres apart, wider than the gap, so a sheet can cross the pad
 region with no particle in it. The pads then squeeze the triangles that cross it (the
 separating-axis test, `systems.cloth.triangle_box`, against the region grown by the
-triangle's t/2), and their corners are pinched where they are: the element the pads hold
-moves with them.
+triangle's t/2), and those of their corners that lie at the pads' height are pinched where
+they are: the element the pads hold moves with them, and a triangle that rises from a layer
+beneath the fingertips to a wrinkle leaves its low corner on that layer.
 
 Slip: the pads are soft, so the grip force F is shared between pad-on-cloth and pad-on-pad
 contact in proportion to the pad area the cloth covers; a pinched fold is two layers, so

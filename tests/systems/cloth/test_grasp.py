@@ -138,3 +138,21 @@ def test_a_particle_the_pad_pushed_ahead_of_it_is_in_the_gap():
     assert particles_in_gripper_gap(on_face, X_WG, FLUSH, opening, r).tolist() == [0]
     assert particles_in_gripper_gap(beyond, X_WG, FLUSH, opening, r).tolist() == []
     assert particles_in_gripper_gap(on_face, X_WG, FLUSH, opening).tolist() == []
+
+
+def test_of_a_triangle_rising_through_the_gap_only_the_corner_at_the_pads_is_held():
+    """A wrinkle's top corner above, the layer it rises from below the fingertips: the
+    triangles between them cross the gap, but the low corners are not pinched."""
+    model, state, t = _flat_towel()
+    p = state.positions.copy()
+    d = model.distance
+    along_x = np.abs(p[d.i, 1] - p[d.j, 1]) < 1e-6  # an edge along world x (the closing axis)
+    middle = np.argmin(np.linalg.norm(p[d.i, :2] - p[:, :2].mean(axis=0), axis=1)
+                       + 1e3 * ~along_x)
+    j, k = int(d.i[middle]), int(d.j[middle])
+    p[k, 2] = TABLE_TOP_Z + 0.02  # the wrinkle's top
+    state = replace(state, positions=p)
+    c = 0.5 * (p[j] + p[k])
+    X_WG = _gripper_pose(c[0], c[1], TABLE_TOP_Z + 1.01 * t)  # the sheet below the tips
+    pinch = close_gripper(model, state, X_WG, FLUSH, 0.004, 40.0)
+    assert pinch.indices.tolist() == [k]
