@@ -198,9 +198,9 @@ def close_gripper(model: ClothModel, state: ClothState, X_WG: np.ndarray,
     """Close fingers that were ``opening_m`` apart: pinch what is in the gap.
 
     The particles in the gap are squeezed onto the mid-plane (y = 0 of G, within the cloth
-    thickness); where none is, the corners of the triangles crossing the gap are pinched
-    where they are (module docstring). From then on they move with G. Returns an empty
-    `Pinch` when no cloth rose into the gap.
+    thickness); where none is, the corners at the pads' height of the triangles crossing
+    the gap are pinched where they are (module docstring). From then on they move with G.
+    Returns an empty `Pinch` when no cloth rose into the gap.
     """
     X_WG = check_pose("X_WG", X_WG)
     positions = state.positions
