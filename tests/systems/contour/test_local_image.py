@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from systems.contour import corners as corners_mod
@@ -226,6 +226,7 @@ def test_field_of_view_geometry():
 @settings(max_examples=40, deadline=None)
 @given(offset=st.floats(-0.02, 0.02), tilt_deg=st.floats(-35, 35),
        noise=st.floats(0, 20), seed=st.integers(0, 2**16))
+@example(offset=0.018475095898894584, tilt_deg=2.0, noise=0.0, seed=0)  # an 8.8 mm chord
 def test_random_edges_give_consistent_contours_or_lost(offset, tilt_deg, noise, seed):
     rng = np.random.default_rng(seed)
     img = render(half_plane_c([offset, 0.0], np.radians(tilt_deg)), CAM, rng, noise=noise)
@@ -240,7 +241,16 @@ def test_random_edges_give_consistent_contours_or_lost(offset, tilt_deg, noise, 
     n = np.array([np.cos(t), -np.sin(t)])
     dist = (pc - [offset, 0.0]) @ n / CAM.m_per_px_row
     assert np.all(np.abs(dist) <= 2.0)
-    assert abs(lc.chord_turn_rad) < np.radians(0.5)  # a straight edge does not bend
+    # A straight edge does not bend. Its pixels stray up to half a pixel δ from the line, and
+    # a least-squares parabola over a chord of length L bends by 2aL ≤ 23.1 δ / L for such a
+    # staircase (360 δ ∫₀¹ |x² − x + 1/6| dx / L): 1.4° at the full 47.5 mm width, 7.2° at
+    # 9 mm (Hypothesis found 0.74° at 8.8 mm). Chords of 30 mm and more are held to 0.5°
+    # (the worst of 1478 random edges of that length: 0.1°).
+    seg = CAM.px_to_c(lc.points_px[lc.k_index:lc.m_index + 1])
+    chord_m = float(np.hypot(*(seg[-1] - seg[0])))
+    staircase = 23.1 * 0.5 * CAM.m_per_px_row / chord_m
+    assert abs(lc.chord_turn_rad) < (np.radians(0.5) if chord_m >= 0.03 else
+                                     max(np.radians(0.5), staircase))
 
 
 @settings(max_examples=30, deadline=None)
