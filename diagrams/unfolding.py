@@ -261,6 +261,8 @@ def run_episode(scenario: Scenario, *, meshcat: Meshcat | None = None,
         "steps": [{"time_s": round(s.time_s, 3), "status": s.plan.status,
                    "reason": s.reason or s.plan.reason, "executed": s.executed,
                    "pick_m": _rounded(s.plan.pick_W), "place_m": _rounded(s.plan.place_W),
+                   "placed_m": _rounded(s.place_W),
+                   "place_fraction": round(s.place_fraction, 3) if s.executed else None,
                    "fold_edge_m": _rounded(s.plan.fold_edge_W)} for s in steps],
         "top_view_area_m2": round(top_view_area_m2(positions(), model.mesh.triangles), 4)
         if scored else None,

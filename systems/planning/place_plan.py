@@ -52,6 +52,9 @@ class PlaceParams:
     # of the gap (`systems.cloth.grasp`: a particle reaches t/2 into it).
     min_fingertip_height_m: float = 0.002
     place_height_m: float = 0.02  # fingertips above the table when the gripper opens
+    # The place stays this far inside the table's visible edge (`UnfoldSequencer`): a flap
+    # laid past the edge drags the garment over it.
+    place_margin_m: float = 0.02
     release_s: float = 0.6
     # The gripper opens only this far to let go (wider than the cloth's release width,
     # ``ClothGripper.open_above_m`` 18 mm): opened to the pick's 8 cm, the finger on the
@@ -64,7 +67,7 @@ class PlaceParams:
     max_place_tilt_deg: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("min_fingertip_height_m", "place_height_m", "release_s",
+        for name in ("min_fingertip_height_m", "place_height_m", "place_margin_m", "release_s",
                      "release_width_m", "clear_m", "retreat_m", "max_place_tilt_deg"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"PlaceParams.{name} must be > 0, got {getattr(self, name)}")

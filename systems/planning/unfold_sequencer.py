@@ -7,8 +7,9 @@ Modes (abstract state, advanced by a periodic unrestricted update):
   camera has rendered it);
 * ``perceive`` is instantaneous: the unfold planner's plan is read once (timed). ``ok`` →
   the pick and place is planned (`systems.planning.place_plan`: the fingertips close on the
-  picked layer and turn it over the fold; a place out of reach is moved back toward the
-  pick, ``PLACE_FRACTIONS``) and executed; ``already
+  picked layer and turn it over the fold; a place beyond the table's visible edge less
+  ``PlaceParams.place_margin_m`` (the plan's ``support_xy_W``) or out of reach is moved back
+  toward the pick, ``PLACE_FRACTIONS``) and executed; ``already
   unfolded`` or ``no garment`` → ``done``; a failed stage or an unreachable pick or place →
   ``done`` with the reason;
 * ``execute`` — follow the motion plan, which ends back where the arm perceived from (out
@@ -22,7 +23,7 @@ Each perception is recorded as an :class:`UnfoldStep` (the plan and what followe
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -33,10 +34,12 @@ from systems.planning.arm_plan import ArmPlan
 from systems.planning.place_plan import PlaceParams, plan_pick_place
 from systems.planning.tool_path import joint_path_plan
 from systems.unfolding.planner import ALREADY_UNFOLDED, NO_GARMENT, OK, UnfoldPlan
+from systems.unfolding.support import place_fraction_within
 
 # Ours: when the mirrored place point is out of the arm's reach, the place is moved back
 # toward the pick, to these fractions of the pick → place distance: a fold laid back most
-# of the way covers more than one left folded.
+# of the way covers more than one left folded. Each is capped at the share of the way that
+# stays on the table (`systems.unfolding.support.place_fraction_within`).
 PLACE_FRACTIONS = (1.0, 0.85, 0.7, 0.55)
 
 
@@ -60,7 +63,10 @@ class UnfoldStep:
     ``time_s`` when the plan was read; ``plan`` the unfold plan; ``planning_time_s`` its
     wall time; ``executed`` whether a pick and place was planned and started;
     ``motion_time_s`` the wall time of the motion planning; ``reason`` why no action followed
-    (flat, no garment, a failed stage, unreachable, the action limit).
+    (flat, no garment, a failed stage, unreachable, no place on the table, the action
+    limit); ``place_W`` the place executed and ``place_fraction`` its share of the plan's
+    pick → place distance (shortened to stay on the table or within reach; NaN when no
+    action followed).
     """
 
     time_s: float
@@ -69,6 +75,8 @@ class UnfoldStep:
     executed: bool
     motion_time_s: float
     reason: str
+    place_W: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    place_fraction: float = float("nan")
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,7 +231,13 @@ class UnfoldSequencer(LeafSystem):
         # The fingertips close into the picked flap: the plan's depth below its surface.
         params = replace(self._params, pick=replace(self._params.pick,
                                                     grasp_depth_m=plan.pick_depth_m))
-        for place_W in shortened_places(plan.pick_W, plan.place_W, PLACE_FRACTIONS):
+        on_table = place_fraction_within(plan.pick_W, plan.place_W, plan.support_xy_W,
+                                         self._params.place_margin_m)
+        if not on_table > 0:
+            return finish("no place on the table: the pick lies at the table's visible edge "
+                          f"and the place {np.round(plan.place_W, 3).tolist()} beyond it")
+        for fraction in dict.fromkeys(min(f, on_table) for f in PLACE_FRACTIONS):
+            (place_W,) = shortened_places(plan.pick_W, plan.place_W, (fraction,))
             self._plant.SetPositions(self._plant_context, self._arm, q)
             motion = plan_pick_place(self._plant, self._plant_context, self._arm, self._tcp,
                                      plan.pick_W, place_W, self._table_z, params)
@@ -233,7 +247,8 @@ class UnfoldSequencer(LeafSystem):
         if not motion.success:
             step = replace(step, motion_time_s=motion_s)
             return finish(f"no motion for the pick and place: {motion.reason}")
-        step = replace(step, executed=True, motion_time_s=motion_s)
+        step = replace(step, executed=True, motion_time_s=motion_s, place_W=place_W,
+                       place_fraction=fraction)
         running = replace(status, mode="execute", phase=motion.plan.phase_at(0.0),
                           steps=(*status.steps, step), actions=status.actions + 1)
         self._set(state, replace(task, status=running, start_s=t,

@@ -81,6 +81,7 @@ from systems.unfolding.pick_place import (
     unfolding_direction,
 )
 from systems.unfolding.pictures import clusters_picture, paths_picture, segmentation_picture
+from systems.unfolding.support import support_outline
 
 OK = "ok"
 ALREADY_UNFOLDED = "already unfolded"
@@ -109,7 +110,9 @@ class UnfoldPlan:
     ``frame``, ``height_map`` (m, NaN off the mask), ``mask``, ``labels``, ``clustered``
     (D, m), ``polygon_px`` (P, 2), ``highest_label``, ``paths``, ``chosen_path``,
     ``plane_normal_W``, ``plane_point_W``, ``method`` and ``info`` (counts, heights and
-    per-stage times in seconds).
+    per-stage times in seconds); ``support_xy_W`` (K, 2), the working plane's visible
+    extent (`systems.unfolding.support.support_outline`: the table top the garment lies
+    on, (0, 2) when not measured), which bounds where a place may go.
     """
 
     status: str
@@ -140,6 +143,7 @@ class UnfoldPlan:
     plane_point_W: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     method: str = ""
     info: dict = field(default_factory=dict)
+    support_xy_W: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -320,9 +324,12 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     hmap, mask, contour, polygon, garment = seg
     frame = hmap.frame
     H = fill_from_nearest(hmap.height, mask)
+    support = support_outline(arrays.points, garment.plane.heights(arrays.points),
+                              params.plane_threshold_m, garment.points_W,
+                              cell_m=max(0.01, 2.0 * frame.cell_m))
     common = dict(frame=frame, height_map=H, mask=mask, polygon_px=polygon,
                   plane_normal_W=garment.plane.normal_W, plane_point_W=garment.plane.point_W,
-                  method=garment.method, info=info)
+                  method=garment.method, info=info, support_xy_W=support)
     seg_image = segmentation_picture(H, mask, polygon)
     if len(polygon) < 3:
         return UnfoldPlan(FAILED, f"segmentation: the outline simplifies to {len(polygon)} "

@@ -283,3 +283,12 @@ def test_pictures_are_written_like_the_papers_figures(edge_plan, tmp_path):
     flat = plan_unfold(scenes.flat_rectangle())
     assert [p.name for p in write_pictures(flat, tmp_path)] == ["segmentation.png",
                                                                  "clusters.png"]
+
+
+def test_the_plan_carries_the_table_top_it_saw(edge_scene, edge_plan):
+    """The working plane's visible extent (`support_xy_W`): the constructed table, 0.15 m
+    around the garment, under it too."""
+    lo, hi = edge_plan.support_xy_W.min(axis=0), edge_plan.support_xy_W.max(axis=0)
+    np.testing.assert_allclose(lo, [-0.15, -0.15], atol=2 * scenes.SPACING_M)
+    np.testing.assert_allclose(hi, [scenes.RECT[0] + 0.15, scenes.FLAP_APEX[1] + 0.12],
+                               atol=2 * scenes.SPACING_M)

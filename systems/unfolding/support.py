@@ -1,0 +1,88 @@
+"""The surface the garment lies on, as the camera sees it, and how far a place may go on it.
+
+The paper's place point mirrors the pick about the fold edge (§3.3). When the fold edge is
+wrong, or the garment has shifted, the mirror can lie past the table's edge, and a flap
+laid there drags the garment over the edge (unfolding benchmark at `d1053c2`: 7 of 76
+executed places lay off the table; a T-shirt ended on the floor). Ours: the working plane's
+visible extent bounds the place.
+
+* :func:`support_outline`: the convex hull, in world x–y, of the cloud's points on the
+  working plane (within ``threshold_m`` of it) that connect to the garment: the table top
+  the camera sees, including what the garment hides inside it.
+* :func:`place_fraction_within`: the largest f in [0, 1] for which pick + f (place − pick)
+  lies inside that hull shrunk by a margin.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage as ndi
+from scipy.spatial import ConvexHull, QhullError
+
+
+def support_outline(points_W: np.ndarray, heights_m: np.ndarray, threshold_m: float,
+                    garment_W: np.ndarray, cell_m: float = 0.01) -> np.ndarray:
+    """The (K, 2) counter-clockwise world x–y vertices of the convex hull of the surface the
+    garment lies on: the points (N, 3) whose height above the working plane ``heights_m``
+    (N,) is within ``threshold_m`` and that connect to the garment's points ``garment_W``
+    (G, 3) on a ``cell_m`` grid (8-connected, the garment's own cells counted as surface,
+    since it lies on it; ``cell_m`` wider than the points' spacing), with the garment's
+    points; (0, 2) when that spans no area.
+
+    Connected, not merely coplanar: other tops at the table's height (the arm's pedestal
+    beside it) are not where the garment can go."""
+    points_W = np.asarray(points_W, dtype=np.float64)
+    heights_m = np.asarray(heights_m, dtype=np.float64)
+    garment_W = np.asarray(garment_W, dtype=np.float64)
+    if points_W.ndim != 2 or points_W.shape[1] != 3 or heights_m.shape != (len(points_W),):
+        raise ValueError(f"support_outline: points (N, 3) and heights (N,) expected, got "
+                         f"{points_W.shape} and {heights_m.shape}")
+    if garment_W.ndim != 2 or garment_W.shape[1] != 3:
+        raise ValueError(f"support_outline: garment points (G, 3) expected, got "
+                         f"{garment_W.shape}")
+    if not cell_m > 0:
+        raise ValueError(f"support_outline: cell_m must be > 0, got {cell_m}")
+    on = points_W[np.abs(heights_m) <= threshold_m, :2]
+    xy = np.vstack([on, garment_W[:, :2]])
+    if len(on) < 3 or len(garment_W) == 0:
+        return np.zeros((0, 2))
+    lo = xy.min(axis=0)
+    ij = np.floor((xy - lo) / cell_m).astype(np.int64)
+    grid = np.zeros(tuple(ij.max(axis=0) + 1), dtype=bool)
+    grid[ij[:, 0], ij[:, 1]] = True
+    labels, _ = ndi.label(grid, structure=np.ones((3, 3), dtype=bool))
+    of_point = labels[ij[:, 0], ij[:, 1]]
+    garment_labels = of_point[len(on):]
+    keep = of_point == np.bincount(garment_labels).argmax()
+    try:
+        hull = ConvexHull(xy[keep])
+    except QhullError:  # collinear or coincident points: no area
+        return np.zeros((0, 2))
+    return xy[keep][hull.vertices]  # counter-clockwise for 2-D hulls
+
+
+def place_fraction_within(pick_xy: np.ndarray, place_xy: np.ndarray, outline_xy: np.ndarray,
+                          margin_m: float) -> float:
+    """The largest f in [0, 1] with pick + f (place − pick) inside the convex polygon
+    ``outline_xy`` (K, 2, either orientation) shrunk by ``margin_m``: each edge i with
+    outward normal n_i bounds n_i · (pick + f Δ) ≤ n_i · a_i − margin, so f ≤ (n_i · a_i −
+    margin − n_i · pick) / (n_i · Δ) where n_i · Δ > 0. 1.0 for an empty outline (no bound
+    seen); 0.0 when the pick itself lies outside the shrunk polygon on the way out."""
+    outline = np.asarray(outline_xy, dtype=np.float64).reshape(-1, 2)
+    if len(outline) < 3:
+        return 1.0
+    p = np.asarray(pick_xy, dtype=np.float64)[:2]
+    d = np.asarray(place_xy, dtype=np.float64)[:2] - p
+    x, y = outline[:, 0], outline[:, 1]
+    if float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)) < 0:  # clockwise
+        outline = outline[::-1]
+    a, b = outline, np.roll(outline, -1, axis=0)
+    edge = b - a
+    n = np.column_stack([edge[:, 1], -edge[:, 0]])  # outward for a counter-clockwise polygon
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    slack = np.einsum("ij,ij->i", n, a) - margin_m - n @ p
+    rate = n @ d
+    out = rate > 1e-12
+    if not out.any():
+        return 1.0
+    return float(np.clip(np.min(slack[out] / rate[out]), 0.0, 1.0))
