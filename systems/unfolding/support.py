@@ -26,11 +26,13 @@ def support_outline(points_W: np.ndarray, heights_m: np.ndarray, threshold_m: fl
     garment lies on: the points (N, 3) whose height above the working plane ``heights_m``
     (N,) is within ``threshold_m`` and that connect to the garment's points ``garment_W``
     (G, 3) on a ``cell_m`` grid (8-connected, the garment's own cells counted as surface,
-    since it lies on it; ``cell_m`` wider than the points' spacing), with the garment's
-    points; (0, 2) when that spans no area.
+    since it lies on it; ``cell_m`` wider than the points' spacing); (0, 2) when that spans
+    no area.
 
     Connected, not merely coplanar: other tops at the table's height (the arm's pedestal
-    beside it) are not where the garment can go."""
+    beside it) are not where the garment can go. The garment's points join the surface's
+    parts but are not in the hull: a garment hanging over the table's edge would widen it
+    past the edge (the unfolding benchmark's places then stopped 2–3 cm past it)."""
     points_W = np.asarray(points_W, dtype=np.float64)
     heights_m = np.asarray(heights_m, dtype=np.float64)
     garment_W = np.asarray(garment_W, dtype=np.float64)
@@ -52,13 +54,14 @@ def support_outline(points_W: np.ndarray, heights_m: np.ndarray, threshold_m: fl
     grid[ij[:, 0], ij[:, 1]] = True
     labels, _ = ndi.label(grid, structure=np.ones((3, 3), dtype=bool))
     of_point = labels[ij[:, 0], ij[:, 1]]
-    garment_labels = of_point[len(on):]
-    keep = of_point == np.bincount(garment_labels).argmax()
+    surface = on[of_point[:len(on)] == np.bincount(of_point[len(on):]).argmax()]
+    if len(surface) < 3:
+        return np.zeros((0, 2))
     try:
-        hull = ConvexHull(xy[keep])
+        hull = ConvexHull(surface)
     except QhullError:  # collinear or coincident points: no area
         return np.zeros((0, 2))
-    return xy[keep][hull.vertices]  # counter-clockwise for 2-D hulls
+    return surface[hull.vertices]  # counter-clockwise for 2-D hulls
 
 
 def place_fraction_within(pick_xy: np.ndarray, place_xy: np.ndarray, outline_xy: np.ndarray,

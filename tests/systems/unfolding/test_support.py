@@ -12,7 +12,9 @@ def test_the_outline_is_the_table_top_not_the_floor_or_a_pedestal_at_its_height(
     rng = np.random.default_rng(0)
     x, y = np.meshgrid(np.linspace(0.2, 0.9, 141), np.linspace(-0.5, 0.5, 201))  # 5 mm
     table = np.column_stack([x.ravel(), y.ravel(), 0.75 + rng.normal(0, 0.001, x.size)])
-    garment = np.column_stack([rng.uniform([0.4, -0.1], [0.6, 0.1], (500, 2)), np.full(500, 0.77)])
+    # a garment on the table, hanging 10 cm over its far edge (x = 0.9)
+    garment = np.column_stack([rng.uniform([0.6, -0.1], [1.0, 0.1], (500, 2)),
+                               np.full(500, 0.77)])
     floor = np.column_stack([rng.uniform(-1, 2, (800, 2)), np.zeros(800)])
     x, y = np.meshgrid(np.linspace(-0.1, 0.1, 21), np.linspace(-0.1, 0.1, 21))
     pedestal = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 0.751)])  # 10 cm off
