@@ -81,8 +81,9 @@ def place_fraction_within(pick_xy: np.ndarray, place_xy: np.ndarray, outline_xy:
         outline = outline[::-1]
     a, b = outline, np.roll(outline, -1, axis=0)
     edge = b - a
-    n = np.column_stack([edge[:, 1], -edge[:, 0]])  # outward for a counter-clockwise polygon
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    length = np.linalg.norm(edge, axis=1)
+    a, edge, length = a[length > 0], edge[length > 0], length[length > 0]  # repeated vertices
+    n = np.column_stack([edge[:, 1], -edge[:, 0]]) / length[:, None]  # outward (ccw)
     slack = np.einsum("ij,ij->i", n, a) - margin_m - n @ p
     rate = n @ d
     out = rate > 1e-12

@@ -101,15 +101,21 @@ def test_shortened_places_run_back_along_pick_to_place():
     np.testing.assert_allclose(out[1], [0.5, 0.2, 0.75])
 
 
+# The table top as a plan's support outline: its near edge at x = 0.40 m.
+TABLE_XY = np.array([[0.40, -0.5], [0.96, -0.5], [0.96, 0.5], [0.40, 0.5]])
+
+
+def _plan_on_table(table_z: float, pick_x: float, place_x: float) -> UnfoldPlan:
+    return UnfoldPlan(OK, pick_W=np.array([pick_x, 0.05, table_z + 0.01]),
+                      place_W=np.array([place_x, 0.05, table_z]), pick_place=True,
+                      support_xy_W=TABLE_XY)
+
+
 def test_a_place_past_the_tables_edge_is_brought_back_onto_it(setup):
-    """The plan's place lies 0.25 m past the table's seen edge (x = 0.40 here): the place
-    executed stops ``place_margin_m`` inside it, on the way from the pick."""
+    """The plan's place lies 0.25 m past the table's seen edge: the place executed stops
+    ``place_margin_m`` inside it, on the way from the pick."""
     table_z = setup[3]
-    table = np.array([[0.40, -0.5], [0.96, -0.5], [0.96, 0.5], [0.40, 0.5]])
-    plan = UnfoldPlan(OK, pick_W=np.array([0.60, 0.05, table_z + 0.01]),
-                      place_W=np.array([0.15, 0.05, table_z]), pick_place=True,
-                      support_xy_W=table)
-    seq, _, s = _run(setup, plan, 1.0)
+    seq, _, s = _run(setup, _plan_on_table(table_z, 0.60, 0.15), 1.0)
     step = s.steps[0]
     assert s.mode == "execute" and step.executed
     margin = seq.params.place_margin_m
@@ -118,10 +124,5 @@ def test_a_place_past_the_tables_edge_is_brought_back_onto_it(setup):
 
 
 def test_a_pick_at_the_tables_edge_with_the_place_beyond_it_ends(setup):
-    table_z = setup[3]
-    table = np.array([[0.40, -0.5], [0.96, -0.5], [0.96, 0.5], [0.40, 0.5]])
-    plan = UnfoldPlan(OK, pick_W=np.array([0.41, 0.05, table_z + 0.01]),
-                      place_W=np.array([0.20, 0.05, table_z]), pick_place=True,
-                      support_xy_W=table)
-    _, _, s = _run(setup, plan, 0.5)
+    _, _, s = _run(setup, _plan_on_table(setup[3], 0.41, 0.20), 0.5)
     assert s.mode == "done" and s.actions == 0 and "no place on the table" in s.reason

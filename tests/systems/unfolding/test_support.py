@@ -57,5 +57,10 @@ def test_the_place_fraction_stops_the_margin_inside_the_edge(outline):
     assert place_fraction_within([0.95, 0.5], [0.5, 0.5], outline, 0.1) == 1.0
 
 
+def test_a_repeated_vertex_changes_nothing():
+    twice = np.vstack([SQUARE[:2], SQUARE[1:]])
+    assert place_fraction_within([0.5, 0.5], [1.5, 0.5], twice, 0.1) == pytest.approx(0.4)
+
+
 def test_no_outline_puts_no_bound_on_the_place():
     assert place_fraction_within([0, 0], [5, 5], np.zeros((0, 2)), 0.02) == 1.0
