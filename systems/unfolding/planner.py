@@ -325,8 +325,7 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     frame = hmap.frame
     H = fill_from_nearest(hmap.height, mask)
     support = support_outline(arrays.points, garment.plane.heights(arrays.points),
-                              params.plane_threshold_m, garment.points_W,
-                              cell_m=max(0.01, 2.0 * frame.cell_m))
+                              params.plane_threshold_m, cell_m=max(0.01, 2.0 * frame.cell_m))
     common = dict(frame=frame, height_map=H, mask=mask, polygon_px=polygon,
                   plane_normal_W=garment.plane.normal_W, plane_point_W=garment.plane.point_W,
                   method=garment.method, info=info, support_xy_W=support)

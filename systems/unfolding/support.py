@@ -7,8 +7,8 @@ executed places lay off the table; a T-shirt ended on the floor). Ours: the work
 visible extent bounds the place.
 
 * :func:`support_outline`: the convex hull, in world x–y, of the cloud's points on the
-  working plane (within ``threshold_m`` of it) that connect to the garment: the table top
-  the camera sees, including what the garment hides inside it.
+  working plane (within ``threshold_m`` of it), its small separate parts left out: the
+  table top the camera sees, including what the garment hides inside it.
 * :func:`place_fraction_within`: the largest f in [0, 1] for which pick + f (place − pick)
   lies inside that hull shrunk by a margin.
 """
@@ -19,44 +19,41 @@ import numpy as np
 from scipy import ndimage as ndi
 from scipy.spatial import ConvexHull, QhullError
 
+# A part of the working plane's points counts as the table when it holds at least this share
+# of the largest part's points: a garment lying across the table splits it into large parts;
+# other tops at its height (the arm's pedestal, 4 % of the table) are small.
+MIN_PART_SHARE = 0.25
+
 
 def support_outline(points_W: np.ndarray, heights_m: np.ndarray, threshold_m: float,
-                    garment_W: np.ndarray, cell_m: float = 0.01) -> np.ndarray:
+                    cell_m: float = 0.01) -> np.ndarray:
     """The (K, 2) counter-clockwise world x–y vertices of the convex hull of the surface the
     garment lies on: the points (N, 3) whose height above the working plane ``heights_m``
-    (N,) is within ``threshold_m`` and that connect to the garment's points ``garment_W``
-    (G, 3) on a ``cell_m`` grid (8-connected, the garment's own cells counted as surface,
-    since it lies on it; ``cell_m`` wider than the points' spacing); (0, 2) when that spans
-    no area.
+    (N,) is within ``threshold_m``, in the parts of them (8-connected on a ``cell_m`` grid,
+    ``cell_m`` wider than the points' spacing) that hold at least ``MIN_PART_SHARE`` of the
+    largest part's points; (0, 2) when that spans no area.
 
-    Connected, not merely coplanar: other tops at the table's height (the arm's pedestal
-    beside it) are not where the garment can go. The garment's points join the surface's
-    parts but are not in the hull: a garment hanging over the table's edge would widen it
-    past the edge (the unfolding benchmark's places then stopped 2–3 cm past it)."""
+    Parts, not every coplanar point: other tops at the table's height beside it are not
+    where the garment can go. The garment's own points are not used: one hanging over the
+    table's edge, or reaching from it to the arm's pedestal, would widen the hull past the
+    edge (the unfolding benchmark's places then stopped 2–7 cm past it)."""
     points_W = np.asarray(points_W, dtype=np.float64)
     heights_m = np.asarray(heights_m, dtype=np.float64)
-    garment_W = np.asarray(garment_W, dtype=np.float64)
     if points_W.ndim != 2 or points_W.shape[1] != 3 or heights_m.shape != (len(points_W),):
         raise ValueError(f"support_outline: points (N, 3) and heights (N,) expected, got "
                          f"{points_W.shape} and {heights_m.shape}")
-    if garment_W.ndim != 2 or garment_W.shape[1] != 3:
-        raise ValueError(f"support_outline: garment points (G, 3) expected, got "
-                         f"{garment_W.shape}")
     if not cell_m > 0:
         raise ValueError(f"support_outline: cell_m must be > 0, got {cell_m}")
     on = points_W[np.abs(heights_m) <= threshold_m, :2]
-    xy = np.vstack([on, garment_W[:, :2]])
-    if len(on) < 3 or len(garment_W) == 0:
+    if len(on) < 3:
         return np.zeros((0, 2))
-    lo = xy.min(axis=0)
-    ij = np.floor((xy - lo) / cell_m).astype(np.int64)
+    ij = np.floor((on - on.min(axis=0)) / cell_m).astype(np.int64)
     grid = np.zeros(tuple(ij.max(axis=0) + 1), dtype=bool)
     grid[ij[:, 0], ij[:, 1]] = True
     labels, _ = ndi.label(grid, structure=np.ones((3, 3), dtype=bool))
     of_point = labels[ij[:, 0], ij[:, 1]]
-    surface = on[of_point[:len(on)] == np.bincount(of_point[len(on):]).argmax()]
-    if len(surface) < 3:
-        return np.zeros((0, 2))
+    counts = np.bincount(of_point)
+    surface = on[counts[of_point] >= MIN_PART_SHARE * counts[1:].max()]
     try:
         hull = ConvexHull(surface)
     except QhullError:  # collinear or coincident points: no area

@@ -19,7 +19,7 @@ def test_the_outline_is_the_table_top_not_the_floor_or_a_pedestal_at_its_height(
     x, y = np.meshgrid(np.linspace(-0.1, 0.1, 21), np.linspace(-0.1, 0.1, 21))
     pedestal = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 0.751)])  # 10 cm off
     points = np.vstack([table, garment, floor, pedestal])
-    outline = support_outline(points, points[:, 2] - 0.75, 0.005, garment)
+    outline = support_outline(points, points[:, 2] - 0.75, 0.005)
     assert outline.min(axis=0) == pytest.approx([0.2, -0.5], abs=1e-9)
     assert outline.max(axis=0) == pytest.approx([0.9, 0.5], abs=1e-9)
     x, y = outline[:, 0], outline[:, 1]
@@ -27,20 +27,25 @@ def test_the_outline_is_the_table_top_not_the_floor_or_a_pedestal_at_its_height(
     assert area == pytest.approx(0.7 * 1.0, rel=1e-6)  # counter-clockwise, the whole top
 
 
+def test_a_table_split_by_the_garment_keeps_both_parts():
+    x, y = np.meshgrid(np.linspace(0.2, 0.9, 141), np.linspace(-0.5, 0.5, 201))
+    table = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 0.75)])
+    table[np.abs(table[:, 1]) < 0.1, 2] = 0.77  # a garment lies across it, 20 cm wide
+    outline = support_outline(table, table[:, 2] - 0.75, 0.005)
+    assert outline.min(axis=0) == pytest.approx([0.2, -0.5], abs=1e-9)
+    assert outline.max(axis=0) == pytest.approx([0.9, 0.5], abs=1e-9)
+
+
 def test_too_few_or_collinear_points_give_no_outline():
-    one = np.zeros((1, 3))
-    assert support_outline(np.zeros((2, 3)), np.zeros(2), 0.005, one).shape == (0, 2)
+    assert support_outline(np.zeros((2, 3)), np.zeros(2), 0.005).shape == (0, 2)
     line = np.column_stack([np.linspace(0, 0.1, 10), np.zeros(10), np.zeros(10)])
-    assert support_outline(line, np.zeros(10), 0.005, one).shape == (0, 2)
-    assert support_outline(line, np.zeros(10), 0.005, np.zeros((0, 3))).shape == (0, 2)
+    assert support_outline(line, np.zeros(10), 0.005).shape == (0, 2)
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
-        support_outline(np.zeros((5, 2)), np.zeros(5), 0.005, one)
+        support_outline(np.zeros((5, 2)), np.zeros(5), 0.005)
     with pytest.raises(ValueError, match="heights"):
-        support_outline(np.zeros((5, 3)), np.zeros(4), 0.005, one)
-    with pytest.raises(ValueError, match=r"garment points \(G, 3\)"):
-        support_outline(np.zeros((5, 3)), np.zeros(5), 0.005, np.zeros(3))
+        support_outline(np.zeros((5, 3)), np.zeros(4), 0.005)
     with pytest.raises(ValueError, match="cell_m"):
-        support_outline(np.zeros((5, 3)), np.zeros(5), 0.005, one, cell_m=0.0)
+        support_outline(np.zeros((5, 3)), np.zeros(5), 0.005, cell_m=0.0)
 
 
 @pytest.mark.parametrize("outline", [SQUARE, SQUARE[::-1]], ids=["ccw", "cw"])
