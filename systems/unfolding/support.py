@@ -63,27 +63,21 @@ def support_outline(points_W: np.ndarray, heights_m: np.ndarray, threshold_m: fl
 
 def place_fraction_within(pick_xy: np.ndarray, place_xy: np.ndarray, outline_xy: np.ndarray,
                           margin_m: float) -> float:
-    """The largest f in [0, 1] with pick + f (place − pick) inside the convex polygon
-    ``outline_xy`` (K, 2, either orientation) shrunk by ``margin_m``: each edge i with
-    outward normal n_i bounds n_i · (pick + f Δ) ≤ n_i · a_i − margin, so f ≤ (n_i · a_i −
-    margin − n_i · pick) / (n_i · Δ) where n_i · Δ > 0. 1.0 for an empty outline (no bound
-    seen); 0.0 when the pick itself lies outside the shrunk polygon on the way out."""
+    """The largest f in [0, 1] with pick + f (place − pick) inside the convex hull of
+    ``outline_xy`` (K, 2) shrunk by ``margin_m``: each hull facet n · x + c ≤ 0 (Qhull's
+    unit outward normals n) bounds n · (pick + f Δ) ≤ −c − margin, so f ≤ (−c − margin −
+    n · pick) / (n · Δ) where n · Δ > 0. 1.0 for an outline spanning no area (no bound
+    seen); 0.0 when the pick itself lies outside the shrunk hull on the way out."""
     outline = np.asarray(outline_xy, dtype=np.float64).reshape(-1, 2)
-    if len(outline) < 3:
+    try:
+        facets = ConvexHull(outline).equations
+    except (QhullError, ValueError):  # fewer than 3 points, or no area
         return 1.0
     p = np.asarray(pick_xy, dtype=np.float64)[:2]
     d = np.asarray(place_xy, dtype=np.float64)[:2] - p
-    x, y = outline[:, 0], outline[:, 1]
-    if float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)) < 0:  # clockwise
-        outline = outline[::-1]
-    a, b = outline, np.roll(outline, -1, axis=0)
-    edge = b - a
-    length = np.linalg.norm(edge, axis=1)
-    a, edge, length = a[length > 0], edge[length > 0], length[length > 0]  # repeated vertices
-    n = np.column_stack([edge[:, 1], -edge[:, 0]]) / length[:, None]  # outward (ccw)
-    slack = np.einsum("ij,ij->i", n, a) - margin_m - n @ p
+    n, c = facets[:, :2], facets[:, 2]
     rate = n @ d
     out = rate > 1e-12
     if not out.any():
         return 1.0
-    return float(np.clip(np.min(slack[out] / rate[out]), 0.0, 1.0))
+    return float(np.clip(np.min((-c[out] - margin_m - n[out] @ p) / rate[out]), 0.0, 1.0))
