@@ -82,9 +82,11 @@ class LoadParams:
     # in over the lip before the release
     push_tilt_deg: float = 15.0  # with the approach tilted up by this much
     release_clear_m: float = 0.12  # after the release the open fingers draw back this far
-    # along their approach, out of the released cloth, before they close for the sweep:
-    # closed where they let go, they pinched the cloth again (seed 2001: 19 particles), and
-    # the garment was dragged out with the retreat and hung on the fingers
+    # along their approach, out of the released cloth, before the sweep; they stay open
+    # until the next pick: closed for the sweep where they let go, they pinched the cloth
+    # again (seed 2001: 19 particles) and the retreat dragged the garment out to hang on
+    # the fingers; closed 12 cm back, they still pinched 1-8 particles of a large garment
+    # draped over them (seed 2001's T-shirt fell to the floor so)
     sweep_back_m: float = 0.04  # the sweep goes back this far from the entry ...
     sweep_down_m: float = 0.10  # ... and in again this far below the axis, ...
     sweep_tilt_deg: float = 25.0  # ... the approach tilted down by this much
@@ -151,6 +153,9 @@ class LoadPlanner:
         self.plant.SetPositionsInArray(self._arm, np.ones(self.plant.num_positions(self._arm)),
                                        mask)
         self._moving = mask > 0.5
+        mask[:] = 0.0
+        self.plant.SetPositionsInArray(tool, np.ones(self.plant.num_positions(tool)), mask)
+        self._fingers = mask > 0.5
         self._q_default = self.plant.GetPositions(self.context).copy()
         base = self.plant.GetBodyByName("base_link", self._arm)
         self._base_W = self.plant.EvalBodyPoseInWorld(self.context, base).translation()
@@ -159,10 +164,13 @@ class LoadPlanner:
     def arm(self) -> ModelInstanceIndex:
         return self._arm
 
-    def full(self, q_arm: np.ndarray) -> np.ndarray:
-        """The planning plant's positions with the arm at ``q_arm``, the rest at default."""
+    def full(self, q_arm: np.ndarray, width_m: float | None = None) -> np.ndarray:
+        """The planning plant's positions with the arm at ``q_arm``, the fingers ``width_m``
+        apart (default: as the model holds them), the rest at default."""
         q = self._q_default.copy()
         q[self._moving] = q_arm
+        if width_m is not None:
+            q[self._fingers] = finger_positions(width_m, int(np.count_nonzero(self._fingers)))
         return q
 
     def is_collision_free(self, q_arm: np.ndarray, padding_m: float = 0.0) -> bool:
@@ -174,11 +182,12 @@ class LoadPlanner:
         return self.first_collision(plan, padding_m) is None
 
     def first_collision(self, plan: ArmPlan, padding_m: float = 0.0) -> str | None:
-        """The phase and knot of the plan's first colliding edge, or None."""
+        """The phase and knot of the plan's first colliding edge, or None; the fingers as
+        wide as the plan commands them there."""
         self.checker.SetPaddingAllRobotEnvironmentPairs(padding_m)
+        q = [self.full(q_arm, w) for q_arm, w in zip(plan.q_knots, plan.width_knots_m, strict=True)]
         for k in range(1, len(plan.times_s)):
-            if not self.checker.CheckEdgeCollisionFree(self.full(plan.q_knots[k - 1]),
-                                                       self.full(plan.q_knots[k])):
+            if not self.checker.CheckEdgeCollisionFree(q[k - 1], q[k]):
                 return f"{plan.phase_of_knot[k]} (knot {k} at {plan.times_s[k]:.2f} s)"
         return None
 
@@ -430,8 +439,10 @@ class LoadPlanner:
         """From the pre-entry point: the entry along the axis; the push deeper and up (tilting
         up), which draws the garment's tail in over the lip; the release, and the open fingers
         drawn back along their approach out of the released cloth (``release_clear_m``);
-        the sweep, fingers closed there and their roll free, down and in again low over the
-        drum floor, pushing the load down and in."""
+        the sweep, the fingers still open and their roll free, down and in again low over
+        the drum floor, pushing the load down and in. The fingers do not close again before
+        the next pick: wherever they close near the released cloth, they can pinch it (see
+        ``release_clear_m``)."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
         p_push = drum.point(params.push_m, -params.push_up_m)
@@ -460,13 +471,13 @@ class LoadPlanner:
         sweeping = np.cos(a) * into + np.sin(a) * np.array([0.0, 0.0, -1.0])
         p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
         p_deep = drum.point(params.push_m, params.sweep_down_m)
-        targets.append(ToolTarget("sweep", None, width_m=w, dwell_s=params.close_s))
+        w_open = params.open_width_m
         targets += pose_path_targets("sweep", [p_clear, p_back], frame(released),
-                                     frame(sweeping), w, step_m=params.cartesian_step_m)
+                                     frame(sweeping), w_open, step_m=params.cartesian_step_m)
         targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
-                                     frame(sweeping), w, step_m=params.cartesian_step_m)
-        # the closed fingers sweep with their roll free: a roll fixed by the grasp's yaw runs
-        # the wrist into a joint limit at the low point for some yaws
+                                     frame(sweeping), w_open, step_m=params.cartesian_step_m)
+        # the fingers sweep with their roll free: a roll fixed by the grasp's yaw runs the
+        # wrist into a joint limit at the low point for some yaws
         return [replace(t, closing_W=None) if t.phase == "sweep" and t.p_WT is not None
                 else t for t in targets]
 
@@ -493,6 +504,17 @@ class LoadPlanner:
                        np.full(len(keep), params.open_width_m),
                        ("start",) + ("retreat",) * (len(keep) - 1), p)
         return plan.then(back)
+
+
+def finger_positions(width_m: float, n_fingers: int) -> np.ndarray:
+    """A gripper's finger joint positions at the finger width ``width_m``, in the station's
+    gripper drivers' (Schunk WSG) convention: two fingers at ∓width/2, or one moving finger
+    at the width."""
+    if n_fingers == 2:
+        return np.array([-0.5 * width_m, 0.5 * width_m])
+    if n_fingers == 1:
+        return np.array([width_m])
+    raise ValueError(f"finger_positions: a gripper with 1 or 2 finger joints, got {n_fingers}")
 
 
 def cylindrical_arc(p0: np.ndarray, p1: np.ndarray, center_W: np.ndarray, n: int

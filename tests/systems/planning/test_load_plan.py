@@ -44,15 +44,20 @@ def setup():
 
 
 def assert_collision_free_by_the_plants_own_queries(scenario, plan):
-    """An independent planning model: its scene graph's penetration query, every 20 ms."""
+    """An independent planning model: its scene graph's penetration query, every 20 ms, with
+    the fingers as wide as the plan commands them (the drivers' WSG convention)."""
     model = make_planning_model(scenario)
     plant = model.plant()
     context = model.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     arm = plant.GetModelInstanceByName("arm")
+    left = plant.GetJointByName("left_finger_sliding_joint")
+    right = plant.GetJointByName("right_finger_sliding_joint")
     trajectory = plan.arm_trajectory
     for t in np.arange(0.0, plan.duration_s, 0.02):
         plant.SetPositions(plant_context, arm, trajectory.value(t).ravel())
+        left.set_translation(plant_context, -0.5 * plan.width_at(t))
+        right.set_translation(plant_context, 0.5 * plan.width_at(t))
         query = plant.get_geometry_query_input_port().Eval(plant_context)
         pairs = query.ComputePointPairPenetration()
         names = [(query.inspector().GetName(p.id_A), query.inspector().GetName(p.id_B))
@@ -105,14 +110,13 @@ def test_the_load_releases_inside_the_drum_and_ends_at_the_inspection_pose(setup
     assert p_O[0] < -0.15, "the tool centre is well past the door plane"
     assert np.hypot(p_O[1], p_O[2]) < 0.15, "and within the door's radius of the axis"
     np.testing.assert_allclose(plan.q_knots[-1], setup["q_home"], atol=1e-9)
-    # fingers: open to the grasp, closed from the close to the release, open in it, closed
-    # for the sweep, open in the retreat
+    # fingers: open to the grasp, closed from the close to the release, open from it on
     t_close = plan.phase_times("close")[1]
     t_release = plan.phase_times("release")
     assert plan.width_at(0.1) == pytest.approx(0.10)
     assert plan.width_at(0.5 * (t_close + t_release[0])) == 0.0
     assert plan.width_at(0.5 * sum(t_release)) == pytest.approx(0.10)
-    assert plan.width_at(0.5 * sum(plan.phase_times("sweep"))) == 0.0
+    assert plan.width_at(0.5 * sum(plan.phase_times("sweep"))) == pytest.approx(0.10)
     assert plan.width_at(0.5 * sum(plan.phase_times("retreat"))) == pytest.approx(0.10)
     # the lift ends above the basket: the carry starts there, above the rim
     lift_end = plan.tool_points_W[max(i for i, p in enumerate(phases) if p == "lift")]
@@ -129,20 +133,18 @@ def test_the_push_goes_deeper_and_up_and_the_sweep_low_over_the_drum_floor(setup
     assert sweep[0] < entry[0] - 0.05 and sweep[2] < entry[2] - 0.08  # deeper, low
 
 
-def test_the_fingers_close_for_the_sweep_only_once_drawn_back_out_of_the_released_cloth(setup):
-    """Closed where they let go, the fingers pinched the released cloth again, and the retreat
-    dragged the garment out of the drum; retracing the push it swept the cloth over the lip."""
+def test_after_the_release_the_fingers_stay_open_and_draw_back_out_of_the_released_cloth(setup):
+    """Closed for the sweep where they let go, or even 12 cm back, the fingers pinched the
+    released cloth again, and the retreat dragged the garment out of the drum (onto the
+    floor); retracing the push it swept the cloth over the lip."""
     plan, params = setup["plan"], setup["params"].load
     phases = np.array(plan.phase_of_knot)
-    p_release = plan.tool_points_W[list(phases).index("release")]
-    closing = [k for k in range(1, len(phases))
-               if plan.width_knots_m[k] == 0.0 and plan.width_knots_m[k - 1] > 0.0
-               and phases[k] == "sweep"]
-    assert len(closing) == 1
-    drawn_back = np.linalg.norm(plan.tool_points_W[closing[0]] - p_release)
+    first_release = list(phases).index("release")
+    p_release = plan.tool_points_W[first_release]
+    assert np.all(plan.width_knots_m[first_release:] == params.open_width_m)
+    sweep_start = plan.tool_points_W[list(phases).index("sweep") - 1]
+    drawn_back = np.linalg.norm(sweep_start - p_release)
     assert drawn_back == pytest.approx(params.release_clear_m, abs=1e-3)
-    assert all(plan.width_knots_m[k] == params.open_width_m
-               for k in np.flatnonzero(phases == "release"))
     retreat = plan.tool_points_W[phases == "retreat"]
     assert np.min(np.linalg.norm(retreat - p_release, axis=1)) > 0.08, \
         "the retreat does not go back to where the cloth was let go"
