@@ -151,6 +151,27 @@ def region_surface_height(garment: GarmentPoints, frame: MapFrame, region: np.nd
     return float(np.median(garment.heights[inside])) if inside.any() else float("nan")
 
 
+def disc_mask(shape: tuple[int, int], center_rc: np.ndarray, radius_px: float) -> np.ndarray:
+    """The buckets of a map of ``shape`` whose centres lie within ``radius_px`` of
+    ``center_rc`` (row, col)."""
+    r, c = np.ogrid[:shape[0], :shape[1]]
+    return (r - center_rc[0]) ** 2 + (c - center_rc[1]) ** 2 <= radius_px ** 2
+
+
+def local_step(garment: GarmentPoints, frame: MapFrame, region: np.ndarray,
+               mask: np.ndarray, center_rc: np.ndarray, radius_px: float
+               ) -> tuple[float, float]:
+    """The surface heights (`region_surface_height`) near ``center_rc``: of ``region``
+    within ``radius_px``, and of the rest of the garment's ``mask`` within twice that (the
+    layer beyond the region's border there; 0, the working plane, where none is). The first
+    is NaN when no garment point of the region lies that near."""
+    near = disc_mask(frame.shape, center_rc, radius_px)
+    top = region_surface_height(garment, frame, region & near)
+    beyond = mask & ~region & disc_mask(frame.shape, center_rc, 2.0 * radius_px)
+    below = region_surface_height(garment, frame, beyond) if beyond.any() else float("nan")
+    return top, below if np.isfinite(below) else 0.0
+
+
 def bucket_height_map(garment: GarmentPoints, frame: MapFrame) -> HeightMap:
     """The height map and occupancy of §3.1: each bucket records the highest garment point
     (largest height above the plane) falling into it, and whether any point does."""

@@ -22,10 +22,12 @@ Statuses:
 
 Pixels ``*_px`` are ``[row, col]`` in the height map's grid (``plan.frame``, the grid of the
 pictures; continuous, pixel centres at integers); ``*_W`` are world points [m]. The pick
-point's height is the top layer's surface: the median height above the plane of the garment
-points in the highest region (`height_map.region_surface_height`; the height map's
-per-bucket maxima, whose medians the clustering compares, lie above it by about the depth
-noise); the place point and the fold edge lie on the working plane.
+point's height is the top layer's surface there: the median height above the plane of the
+garment points of the highest region within ``step_band_m`` of the pick
+(`height_map.local_step`; the height map's per-bucket maxima, whose medians the clustering
+compares, lie above it by about the depth noise), and ``pick_depth_m`` is half the step
+down to the layer beyond the region's border there; the place point and the fold edge lie
+on the working plane.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ from systems.unfolding.height_map import (
     HeightMap,
     MapFrame,
     bucket_height_map,
+    local_step,
     map_frame,
     point_spacing,
     region_surface_height,
@@ -100,8 +103,10 @@ class UnfoldPlan:
 
     Fields: ``status``, ``reason`` ("" when ok); ``pick_W``, ``place_W`` (3,);
     ``pick_px``, ``place_px`` (2,); ``pick_depth_m``, how far below ``pick_W`` (the top
-    layer's surface) the fingertips close: half the layer step the clustering measured
-    (``rise``), into the picked flap and clear of the layer beneath; ``fold_edge_px``
+    layer's surface at the pick) the fingertips close: half the step there from the highest
+    region to the layer beyond its border (`height_map.local_step`; where the region has no
+    point that near, its median and the clustering's ``rise``), into the picked flap and
+    clear of the layer beneath; ``fold_edge_px``
     (2, 2) and ``fold_edge_W`` (2, 3), the fold edge's two endpoints; the stage booleans
     ``segmentation`` (a garment polygon), ``clustering`` (a highest region) and
     ``pick_place`` (a pick and place point); the
@@ -406,11 +411,19 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     # The fold line through every outline point RDP let the edge stand for: its tolerance.
     edge = fit_fold_edge(contour, polygon, k, rdp_tolerance(contour, params.rdp_epsilon_frac))
     place = place_point(pick, edge)
-    surface = region_surface_height(garment, frame, region)
-    info["pick_surface_m"] = surface = surface if np.isfinite(surface) else float(medians[top])
+    # The pick's height and depth from the layers where it is: over the whole region the
+    # top layer's median lies far above its free edge where the hinge bulges (a skirt's
+    # rounded fold: 34 mm against 5 mm at the pick, and the fingers closed 13 mm over it).
+    surface, below = local_step(garment, frame, region, mask, pick,
+                                params.step_band_m / frame.cell_m)
+    if not np.isfinite(surface):
+        surface = region_surface_height(garment, frame, region)
+        surface, below = (surface, surface - rise) if np.isfinite(surface) else (
+            float(medians[top]), float(medians[top]) - rise)
+    info.update(pick_surface_m=surface, pick_below_m=below)
     return UnfoldPlan(
         OK, "", pick_W=frame.to_world(pick, surface)[0], place_W=frame.to_world(place)[0],
-        pick_depth_m=0.5 * rise,
+        pick_depth_m=max(0.0, 0.5 * (surface - below)),
         pick_px=pick, place_px=place, fold_edge_px=edge, fold_edge_W=frame.to_world(edge),
         segmentation=True, clustering=True, pick_place=True,
         paths_image=paths_picture(D, labels, polygon, paths, chosen, pick, place),

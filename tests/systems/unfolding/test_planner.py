@@ -79,6 +79,24 @@ def test_the_pick_height_is_the_top_layers_surface_not_its_buckets_highest_sampl
     assert plan.info["pick_surface_m"] == pytest.approx(2 * scenes.LAYER_M, abs=0.0005)
 
 
+def test_the_pick_height_and_depth_are_the_layers_at_the_pick_not_the_whole_regions():
+    """A flap whose hinge bulges (a rounded fold rising 30 mm at the hinge, flat 10 cm from
+    it, as a skirt's): over the whole region the top layer lies far above the flap's tip,
+    where the pick is; the fingertips must close there, half a layer into the flap."""
+    scene = scenes.edge_flap()
+    grid = scene.grid_W.copy()
+    on_flap = (scenes._in_triangle(grid[..., :2].reshape(-1, 2), scene.flap)
+               .reshape(grid.shape[:2]) & (grid[..., 2] > 1.5 * scenes.LAYER_M))
+    bulge = 0.03 * np.clip(1.0 - (scenes.RECT[1] - grid[..., 1]) / 0.10, 0.0, 1.0)
+    grid[..., 2] += np.where(on_flap, bulge, 0.0)
+    plan = plan_unfold(grid)
+    assert plan.status == OK, plan.reason
+    assert plan.info["highest_median_m"] > 2 * scenes.LAYER_M + 0.01  # the bulge counts
+    assert scenes.inside(plan.pick_W[:2], scene.flap, tol=plan.frame.cell_m)
+    assert plan.pick_W[2] == pytest.approx(2 * scenes.LAYER_M, abs=0.001)
+    assert plan.pick_depth_m == pytest.approx(0.5 * scenes.LAYER_M, abs=0.001)
+
+
 def test_flap_folded_over_an_edge(edge_scene, edge_plan):
     _check_unfold(edge_scene, edge_plan)
     # One fold candidate per side of the rectangle; the chosen one is flat (B = 0), every
