@@ -43,17 +43,13 @@ from systems.unfolding.support import place_fraction_within
 PLACE_FRACTIONS = (1.0, 0.85, 0.7, 0.55)
 
 
-def shortened_places(pick_W: np.ndarray, place_W: np.ndarray,
-                     fractions: tuple[float, ...]) -> list[np.ndarray]:
-    """The place points pick + f (place − pick) for each fraction f (in order), at the
-    place point's height."""
+def shortened_place(pick_W: np.ndarray, place_W: np.ndarray, fraction: float) -> np.ndarray:
+    """The place point pick + f (place − pick) for the fraction f, at the place point's
+    height."""
     pick_W, place_W = np.asarray(pick_W, float), np.asarray(place_W, float)
-    out = []
-    for f in fractions:
-        p = pick_W + f * (place_W - pick_W)
-        p[2] = place_W[2]
-        out.append(p)
-    return out
+    p = pick_W + fraction * (place_W - pick_W)
+    p[2] = place_W[2]
+    return p
 
 
 @dataclass(frozen=True, eq=False)
@@ -237,7 +233,7 @@ class UnfoldSequencer(LeafSystem):
             return finish("no place on the table: the pick lies at the table's visible edge "
                           f"and the place {np.round(plan.place_W, 3).tolist()} beyond it")
         for fraction in dict.fromkeys(min(f, on_table) for f in PLACE_FRACTIONS):
-            (place_W,) = shortened_places(plan.pick_W, plan.place_W, (fraction,))
+            place_W = shortened_place(plan.pick_W, plan.place_W, fraction)
             self._plant.SetPositions(self._plant_context, self._arm, q)
             motion = plan_pick_place(self._plant, self._plant_context, self._arm, self._tcp,
                                      plan.pick_W, place_W, self._table_z, params)

@@ -416,10 +416,10 @@ def _plan(arrays: CloudArrays, params: UnfoldParams, t0: float) -> UnfoldPlan:
     # rounded fold: 34 mm against 5 mm at the pick, and the fingers closed 13 mm over it).
     surface, below = local_step(garment, frame, region, mask, pick,
                                 params.step_band_m / frame.cell_m)
-    if not np.isfinite(surface):
-        surface = region_surface_height(garment, frame, region)
-        surface, below = (surface, surface - rise) if np.isfinite(surface) else (
-            float(medians[top]), float(medians[top]) - rise)
+    if not np.isfinite(surface):  # no point of the region that near: the whole region's
+        whole = region_surface_height(garment, frame, region)
+        surface = whole if np.isfinite(whole) else float(medians[top])
+        below = surface - rise
     info.update(pick_surface_m=surface, pick_below_m=below)
     return UnfoldPlan(
         OK, "", pick_W=frame.to_world(pick, surface)[0], place_W=frame.to_world(place)[0],

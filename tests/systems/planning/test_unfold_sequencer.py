@@ -93,10 +93,10 @@ def test_an_unreachable_plan_ends_with_the_reason(setup):
 
 
 def test_shortened_places_run_back_along_pick_to_place():
-    from systems.planning.unfold_sequencer import shortened_places
+    from systems.planning.unfold_sequencer import shortened_place
 
     pick, place = np.array([0.5, 0.0, 0.76]), np.array([0.5, 0.4, 0.75])
-    out = shortened_places(pick, place, (1.0, 0.5))
+    out = [shortened_place(pick, place, f) for f in (1.0, 0.5)]
     np.testing.assert_allclose(out[0], place)
     np.testing.assert_allclose(out[1], [0.5, 0.2, 0.75])
 
