@@ -440,9 +440,10 @@ class LoadPlanner:
         up), which draws the garment's tail in over the lip; the release, and the open fingers
         drawn back along their approach out of the released cloth (``release_clear_m``);
         the sweep, the fingers still open and their roll free, down and in again low over
-        the drum floor, pushing the load down and in. The fingers do not close again before
-        the next pick: wherever they close near the released cloth, they can pinch it (see
-        ``release_clear_m``)."""
+        the drum floor, pushing the load down and in, and up to the axis at the push's
+        depth, out of the load (the retreat leaves from there). The fingers do not close
+        again before the next pick: wherever they close near the released cloth, they can
+        pinch it (see ``release_clear_m``)."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
         p_push = drum.point(params.push_m, -params.push_up_m)
@@ -476,6 +477,10 @@ class LoadPlanner:
                                      frame(sweeping), w_open, step_m=params.cartesian_step_m)
         targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
                                      frame(sweeping), w_open, step_m=params.cartesian_step_m)
+        # ... and rise there to the axis, out of the load, turning back to the drum's axis
+        targets += pose_path_targets("sweep", [p_deep, drum.point(params.push_m)],
+                                     frame(sweeping), frame(into), w_open,
+                                     step_m=params.cartesian_step_m)
         # the fingers sweep with their roll free: a roll fixed by the grasp's yaw runs the
         # wrist into a joint limit at the low point for some yaws
         return [replace(t, closing_W=None) if t.phase == "sweep" and t.p_WT is not None
@@ -485,15 +490,19 @@ class LoadPlanner:
     def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:
         """Back out along the knots since the carry began, in reverse (the same joint
         positions, so the same collision-free path; dwells skipped), fingers open, to where
-        the carry started (above the basket after a pick); but not along the push's and the
-        release's: from where the sweep began the fingers go to the entry's end, rather than
-        deep into the released cloth again and out along the push, dragging it over the lip.
-        (The finished plan is checked edge by edge, that shortcut too.)"""
+        the carry started (above the basket after a pick); but not along the push's, the
+        release's or the sweep's: from the sweep's end, on the axis at the push's depth, the
+        fingers go straight to the entry's end. Back along the sweep's low path they dragged
+        the load they had just pushed in out over the lip again (seed 2004's polo: from 0.94
+        of it inside to 0.76; leaving from the axis, 0.90), and back along the push and the
+        release they went into the released cloth. (The finished plan is checked edge by
+        edge, that shortcut too.)"""
         phases = np.array(plan.phase_of_knot)
         first = int(np.flatnonzero(phases == "to_drum")[0]) - 1
-        keep = [k for k in range(len(phases) - 1, first - 1, -1)
+        last = len(phases) - 1
+        keep = [k for k in range(last, first - 1, -1)
                 if (k == first or not np.array_equal(plan.q_knots[k], plan.q_knots[k - 1]))
-                and phases[k] not in ("push", "release")]
+                and (k == last or phases[k] not in ("push", "release", "sweep"))]
         q, p = plan.q_knots[keep], plan.tool_points_W[keep]
         speeds = params.speeds
         dt = [max(0.25 * speeds.min_segment_s,

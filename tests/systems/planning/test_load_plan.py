@@ -128,9 +128,23 @@ def test_the_push_goes_deeper_and_up_and_the_sweep_low_over_the_drum_floor(setup
     phases = np.array(plan.phase_of_knot)
     entry = X_WO.inverse().multiply(plan.tool_points_W[phases == "entry"][-1])
     push = X_WO.inverse().multiply(plan.tool_points_W[phases == "push"][-1])
-    sweep = X_WO.inverse().multiply(plan.tool_points_W[phases == "sweep"][-1])
+    sweep = X_WO.inverse().multiply(plan.tool_points_W[phases == "sweep"].T).T
+    low = sweep[sweep[:, 2] < sweep[:, 2].min() + 1e-3]
     assert push[0] < entry[0] - 0.05 and push[2] > entry[2] + 0.05  # deeper, higher
-    assert sweep[0] < entry[0] - 0.05 and sweep[2] < entry[2] - 0.08  # deeper, low
+    assert low[:, 0].min() < entry[0] - 0.05 and low[0, 2] < entry[2] - 0.08  # deeper, low
+    # and it ends risen to the axis at the push's depth
+    np.testing.assert_allclose(sweep[-1], [push[0], 0.0, 0.0], atol=1e-3)
+
+
+def test_the_retreat_leaves_from_the_axis_not_back_along_the_sweeps_low_path(setup):
+    """Back along the sweep's low path, the open fingers dragged the load just pushed in
+    back out over the lip (seed 2004's polo)."""
+    plan, X_WO = setup["plan"], setup["X_WO"]
+    phases = np.array(plan.phase_of_knot)
+    retreat = X_WO.inverse().multiply(plan.tool_points_W[phases == "retreat"].T).T
+    in_drum = retreat[retreat[:, 0] < 0.0]
+    assert len(in_drum) > 0
+    assert np.all(np.abs(in_drum[:, 2]) < 0.01), "inside the drum the retreat keeps to the axis"
 
 
 def test_after_the_release_the_fingers_stay_open_and_draw_back_out_of_the_released_cloth(setup):
