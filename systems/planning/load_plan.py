@@ -123,7 +123,7 @@ class LoadParams:
 
 # Phase names of a load, in order (the pick's phases come first), and of a drum correction.
 LOAD_PHASES = ("to_grasp", "approach", "descend", "close", "lift", "to_drum", "entry",
-               "push", "release", "sweep", "retreat", "to_home")
+               "push", "release", "sweep", "rise", "retreat", "to_home")
 TUCK_PHASES = ("to_drum", "approach", "close", "tuck", "release", "retreat", "to_home")
 
 
@@ -267,6 +267,14 @@ class LoadPlanner:
             if isinstance(step, str):
                 return ArmPlanResult(None, step)
             plan = step
+        # the rise out of the load where it plans: for some grasps the wrist, its roll free,
+        # cannot turn back to the axis there, and the retreat goes back along the sweep
+        risen = self._follow(plan, self._rise_targets(drum, params, carry[-1].closing_W),
+                             params.speeds, params.open_width_m, params.insertion_clearance_m)
+        if not isinstance(risen, str):
+            result = self._retreat_home_and_check(risen, params, q_end)
+            if result.success:
+                return result
         return self._retreat_home_and_check(plan, params, q_end)
 
     def plan_tuck_in(self, q_start: np.ndarray, p_item_W: np.ndarray, drum: DrumAxis,
@@ -440,10 +448,9 @@ class LoadPlanner:
         up), which draws the garment's tail in over the lip; the release, and the open fingers
         drawn back along their approach out of the released cloth (``release_clear_m``);
         the sweep, the fingers still open and their roll free, down and in again low over
-        the drum floor, pushing the load down and in, and up to the axis at the push's
-        depth, out of the load (the retreat leaves from there). The fingers do not close
-        again before the next pick: wherever they close near the released cloth, they can
-        pinch it (see ``release_clear_m``)."""
+        the drum floor, pushing the load down and in (`_rise_targets` take them up out of
+        it). The fingers do not close again before the next pick: wherever they close near
+        the released cloth, they can pinch it (see ``release_clear_m``)."""
         into = -drum.axis_out_W
         p_pre, p_in = drum.point(params.pre_entry_m), drum.point(params.entry_m)
         p_push = drum.point(params.push_m, -params.push_up_m)
@@ -464,12 +471,9 @@ class LoadPlanner:
                     for p in line_points(p_push, p_clear, params.cartesian_step_m)]
 
         def frame(approach: np.ndarray) -> RotationMatrix:
-            x = closing - (closing @ approach) * approach
-            x /= np.linalg.norm(x)
-            return RotationMatrix(np.column_stack([x, np.cross(approach, x), approach]))
+            return approach_frame(approach, closing)
 
-        a = np.radians(params.sweep_tilt_deg)
-        sweeping = np.cos(a) * into + np.sin(a) * np.array([0.0, 0.0, -1.0])
+        sweeping = _sweeping_approach(drum, params)
         p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
         p_deep = drum.point(params.push_m, params.sweep_down_m)
         w_open = params.open_width_m
@@ -477,32 +481,43 @@ class LoadPlanner:
                                      frame(sweeping), w_open, step_m=params.cartesian_step_m)
         targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
                                      frame(sweeping), w_open, step_m=params.cartesian_step_m)
-        # ... and rise there to the axis, out of the load, turning back to the drum's axis
-        targets += pose_path_targets("sweep", [p_deep, drum.point(params.push_m)],
-                                     frame(sweeping), frame(into), w_open,
-                                     step_m=params.cartesian_step_m)
         # the fingers sweep with their roll free: a roll fixed by the grasp's yaw runs the
         # wrist into a joint limit at the low point for some yaws
         return [replace(t, closing_W=None) if t.phase == "sweep" and t.p_WT is not None
                 else t for t in targets]
 
     @staticmethod
+    def _rise_targets(drum: DrumAxis, params: LoadParams, closing: np.ndarray
+                      ) -> list[ToolTarget]:
+        """From the sweep's deep low end up to the axis at the push's depth, out of the load
+        it pushed in, turning back to the drum's axis; the fingers open, their roll free (the
+        retreat leaves from there)."""
+        sweeping = _sweeping_approach(drum, params)
+        targets = pose_path_targets(
+            "rise", [drum.point(params.push_m, params.sweep_down_m), drum.point(params.push_m)],
+            approach_frame(sweeping, closing), approach_frame(-drum.axis_out_W, closing),
+            params.open_width_m, step_m=params.cartesian_step_m)
+        return [replace(t, closing_W=None) for t in targets]
+
+    @staticmethod
     def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:
         """Back out along the knots since the carry began, in reverse (the same joint
         positions, so the same collision-free path; dwells skipped), fingers open, to where
-        the carry started (above the basket after a pick); but not along the push's, the
-        release's or the sweep's: from the sweep's end, on the axis at the push's depth, the
+        the carry started (above the basket after a pick); but not along the push's and the
+        release's, which would take the fingers into the released cloth again, nor, after a
+        rise, along the sweep's: from the rise's end, on the axis at the push's depth, the
         fingers go straight to the entry's end. Back along the sweep's low path they dragged
         the load they had just pushed in out over the lip again (seed 2004's polo: from 0.94
-        of it inside to 0.76; leaving from the axis, 0.90), and back along the push and the
-        release they went into the released cloth. (The finished plan is checked edge by
-        edge, that shortcut too.)"""
+        of it inside to 0.76; leaving from the axis, 0.90). (The finished plan is checked
+        edge by edge, these shortcuts too.)"""
         phases = np.array(plan.phase_of_knot)
         first = int(np.flatnonzero(phases == "to_drum")[0]) - 1
         last = len(phases) - 1
+        skip = ("push", "release", "sweep", "rise") if phases[last] == "rise" \
+            else ("push", "release")
         keep = [k for k in range(last, first - 1, -1)
                 if (k == first or not np.array_equal(plan.q_knots[k], plan.q_knots[k - 1]))
-                and (k == last or phases[k] not in ("push", "release", "sweep"))]
+                and (k == last or phases[k] not in skip)]
         q, p = plan.q_knots[keep], plan.tool_points_W[keep]
         speeds = params.speeds
         dt = [max(0.25 * speeds.min_segment_s,
@@ -513,6 +528,20 @@ class LoadPlanner:
                        np.full(len(keep), params.open_width_m),
                        ("start",) + ("retreat",) * (len(keep) - 1), p)
         return plan.then(back)
+
+
+def approach_frame(approach_W: np.ndarray, closing_W: np.ndarray) -> RotationMatrix:
+    """The tool frame with z along ``approach_W`` and x along ``closing_W`` made
+    perpendicular to it."""
+    x = closing_W - (closing_W @ approach_W) * approach_W
+    x /= np.linalg.norm(x)
+    return RotationMatrix(np.column_stack([x, np.cross(approach_W, x), approach_W]))
+
+
+def _sweeping_approach(drum: DrumAxis, params: LoadParams) -> np.ndarray:
+    """The sweep's approach: into the drum, tilted down by ``sweep_tilt_deg``."""
+    a = np.radians(params.sweep_tilt_deg)
+    return np.cos(a) * -drum.axis_out_W + np.sin(a) * np.array([0.0, 0.0, -1.0])
 
 
 def finger_positions(width_m: float, n_fingers: int) -> np.ndarray:

@@ -16,6 +16,7 @@ from systems.planning.load_plan import (
     LoadPlanner,
     cylindrical_arc,
 )
+from systems.planning.tool_path import ToolTarget
 from systems.planning.transit import plan_transit
 
 DOWN = grasp_rotation(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
@@ -128,12 +129,12 @@ def test_the_push_goes_deeper_and_up_and_the_sweep_low_over_the_drum_floor(setup
     phases = np.array(plan.phase_of_knot)
     entry = X_WO.inverse().multiply(plan.tool_points_W[phases == "entry"][-1])
     push = X_WO.inverse().multiply(plan.tool_points_W[phases == "push"][-1])
-    sweep = X_WO.inverse().multiply(plan.tool_points_W[phases == "sweep"].T).T
-    low = sweep[sweep[:, 2] < sweep[:, 2].min() + 1e-3]
+    sweep = X_WO.inverse().multiply(plan.tool_points_W[phases == "sweep"][-1])
+    rise = X_WO.inverse().multiply(plan.tool_points_W[phases == "rise"][-1])
     assert push[0] < entry[0] - 0.05 and push[2] > entry[2] + 0.05  # deeper, higher
-    assert low[:, 0].min() < entry[0] - 0.05 and low[0, 2] < entry[2] - 0.08  # deeper, low
-    # and it ends risen to the axis at the push's depth
-    np.testing.assert_allclose(sweep[-1], [push[0], 0.0, 0.0], atol=1e-3)
+    assert sweep[0] < entry[0] - 0.05 and sweep[2] < entry[2] - 0.08  # deeper, low
+    # and the fingers rise there to the axis at the push's depth
+    np.testing.assert_allclose(rise, [push[0], 0.0, 0.0], atol=1e-3)
 
 
 def test_the_retreat_leaves_from_the_axis_not_back_along_the_sweeps_low_path(setup):
@@ -145,6 +146,23 @@ def test_the_retreat_leaves_from_the_axis_not_back_along_the_sweeps_low_path(set
     in_drum = retreat[retreat[:, 0] < 0.0]
     assert len(in_drum) > 0
     assert np.all(np.abs(in_drum[:, 2]) < 0.01), "inside the drum the retreat keeps to the axis"
+
+
+def test_where_the_rise_does_not_plan_the_retreat_goes_back_along_the_sweep(setup, monkeypatch):
+    planner, params, X_WO = setup["planner"], setup["params"], setup["X_WO"]
+    unreachable = [ToolTarget("rise", np.array([3.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
+                              None, params.load.open_width_m)]
+    monkeypatch.setattr(LoadPlanner, "_rise_targets", staticmethod(lambda *_: unreachable))
+    result = planner.plan_load(setup["q_home"], setup["floor"] + np.array([0.08, 0.05, 0.08]),
+                               DOWN, params.basket_pick, setup["drum"])
+    assert result.success, result.reason
+    phases = np.array(result.plan.phase_of_knot)
+    assert "rise" not in phases
+    sweep = result.plan.tool_points_W[phases == "sweep"]
+    retreat = X_WO.inverse().multiply(result.plan.tool_points_W[phases == "retreat"].T).T
+    assert retreat[:, 2].min() < -0.08, "back along the sweep's low path"
+    assert np.min(np.linalg.norm(sweep[:-1] - result.plan.tool_points_W[phases == "retreat"][0],
+                                 axis=1)) < 1e-6
 
 
 def test_after_the_release_the_fingers_stay_open_and_draw_back_out_of_the_released_cloth(setup):
