@@ -470,17 +470,16 @@ class LoadPlanner:
         targets += [ToolTarget("release", p, released, closing, params.open_width_m)
                     for p in line_points(p_push, p_clear, params.cartesian_step_m)]
 
-        def frame(approach: np.ndarray) -> RotationMatrix:
-            return approach_frame(approach, closing)
-
         sweeping = _sweeping_approach(drum, params)
         p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
         p_deep = drum.point(params.push_m, params.sweep_down_m)
         w_open = params.open_width_m
-        targets += pose_path_targets("sweep", [p_clear, p_back], frame(released),
-                                     frame(sweeping), w_open, step_m=params.cartesian_step_m)
-        targets += pose_path_targets("sweep", [p_back, p_deep], frame(sweeping),
-                                     frame(sweeping), w_open, step_m=params.cartesian_step_m)
+        R_released, R_sweeping = approach_frame(released, closing), approach_frame(sweeping,
+                                                                                  closing)
+        targets += pose_path_targets("sweep", [p_clear, p_back], R_released, R_sweeping, w_open,
+                                     step_m=params.cartesian_step_m)
+        targets += pose_path_targets("sweep", [p_back, p_deep], R_sweeping, R_sweeping, w_open,
+                                     step_m=params.cartesian_step_m)
         # the fingers sweep with their roll free: a roll fixed by the grasp's yaw runs the
         # wrist into a joint limit at the low point for some yaws
         return [replace(t, closing_W=None) if t.phase == "sweep" and t.p_WT is not None
