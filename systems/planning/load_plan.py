@@ -6,7 +6,9 @@ the lift ends above the basket, so a slipping item falls back in); a collision-f
 the **pre-entry point** on the drum axis (from the tag and the washer model: `DrumAxis`); the
 **entry** along the axis into the drum and the **push** deeper and down (the approach tilting
 down), which presses the load already inside down; **release**; the **retreat** back out
-along the same path; and a transit back to the inspection pose.
+along the same path and up in front of the door to the carry's height; and a transit from
+there back to the inspection pose (the retreat reverses the whole carry only where that
+transit does not plan).
 
 The carry, entry and push are tool paths (knots 3 cm apart, the carry on an arc about the
 arm's base axis), each knot an IK solution with Drake's minimum-distance constraint; the moves
@@ -30,7 +32,7 @@ from pydrake.planning import RobotDiagram, SceneGraphCollisionChecker
 from systems.grasp.types import grasp_rotation
 from systems.planning.arm_plan import ArmPlan
 from systems.planning.pick_plan import PickParams, pick_targets
-from systems.planning.tool_ik import solve_tool_ik
+from systems.planning.tool_ik import solve_tool_ik, tool_rotation
 from systems.planning.tool_path import (
     ArmPlanResult,
     MotionSpeeds,
@@ -357,8 +359,19 @@ class LoadPlanner:
 
     def _retreat_home_and_check(self, plan: ArmPlan, params: LoadParams, q_end: np.ndarray
                                 ) -> ArmPlanResult:
-        """The retreat, the transit to ``q_end``, and the edge-by-edge check of the whole."""
-        return self._home_and_check(self._retreat(plan, params), params, q_end)
+        """The retreat out of the drum and up in front of the door to the carry's height,
+        the transit from there to ``q_end``, and the edge-by-edge check of the whole; where
+        that transit does not plan, the retreat back along the whole carry to where it
+        began.
+
+        Back over the basket, the return transit swept low over its rim: in seed 2001 a
+        hand towel dragged along in the carry lay over the rim's corner, 0.6 of it inside,
+        until the transit home knocked it off the outside (an ad-hoc trace, README "The
+        retreat ends above the door")."""
+        result = self._home_and_check(self._retreat(plan, params, "door"), params, q_end)
+        if result.success:
+            return result
+        return self._home_and_check(self._retreat(plan, params, "carry"), params, q_end)
 
     def _home_and_check(self, plan: ArmPlan, params: LoadParams, q_end: np.ndarray
                         ) -> ArmPlanResult:
@@ -474,8 +487,8 @@ class LoadPlanner:
         p_back = drum.point(params.entry_m + params.sweep_back_m, params.sweep_down_m)
         p_deep = drum.point(params.push_m, params.sweep_down_m)
         w_open = params.open_width_m
-        R_released, R_sweeping = approach_frame(released, closing), approach_frame(sweeping,
-                                                                                  closing)
+        R_released = tool_rotation(released, closing)
+        R_sweeping = tool_rotation(sweeping, closing)
         targets += pose_path_targets("sweep", [p_clear, p_back], R_released, R_sweeping, w_open,
                                      step_m=params.cartesian_step_m)
         targets += pose_path_targets("sweep", [p_back, p_deep], R_sweeping, R_sweeping, w_open,
@@ -494,23 +507,33 @@ class LoadPlanner:
         sweeping = _sweeping_approach(drum, params)
         targets = pose_path_targets(
             "rise", [drum.point(params.push_m, params.sweep_down_m), drum.point(params.push_m)],
-            approach_frame(sweeping, closing), approach_frame(-drum.axis_out_W, closing),
+            tool_rotation(sweeping, closing), tool_rotation(-drum.axis_out_W, closing),
             params.open_width_m, step_m=params.cartesian_step_m)
         return [replace(t, closing_W=None) for t in targets]
 
     @staticmethod
-    def _retreat(plan: ArmPlan, params: LoadParams) -> ArmPlan:
+    def _retreat(plan: ArmPlan, params: LoadParams, back_to: str) -> ArmPlan:
         """Back out along the knots since the carry began, in reverse (the same joint
-        positions, so the same collision-free path; dwells skipped), fingers open, to where
-        the carry started (above the basket after a pick); but not along the push's and the
-        release's, which would take the fingers into the released cloth again, nor, after a
-        rise, along the sweep's: from the rise's end, on the axis at the push's depth, the
-        fingers go straight to the entry's end. Back along the sweep's low path they dragged
-        the load they had just pushed in out over the lip again (seed 2004's polo: from 0.94
-        of it inside to 0.76; leaving from the axis, 0.90). (The finished plan is checked
-        edge by edge, these shortcuts too.)"""
+        positions, so the same collision-free path; dwells skipped), fingers open, out of
+        the drum and up in front of the door to the carry's height (``back_to="door"``: the
+        knot where the carry's arc ended, above the pre-entry point), or on to where the
+        carry started (``"carry"``: above the basket after a pick); but not along the push's
+        and the release's, which would take the fingers into the released cloth again, nor,
+        after a rise, along the sweep's: from the rise's end, on the axis at the push's
+        depth, the fingers go straight to the entry's end. Back along the sweep's low path
+        they dragged the load they had just pushed in out over the lip again (seed 2004's
+        polo: from 0.94 of it inside to 0.76; leaving from the axis, 0.90). (The finished
+        plan is checked edge by edge, these shortcuts too.)"""
         phases = np.array(plan.phase_of_knot)
-        first = int(np.flatnonzero(phases == "to_drum")[0]) - 1
+        carry = np.flatnonzero(phases == "to_drum")
+        if back_to == "door":  # the first knot of the carry's way down in front of the door
+            xy = plan.tool_points_W[carry, :2]
+            away = np.flatnonzero(np.linalg.norm(xy - xy[-1], axis=1) > 1e-3)
+            first = int(carry[away[-1] + 1]) if len(away) else int(carry[0]) - 1
+        elif back_to == "carry":
+            first = int(carry[0]) - 1
+        else:
+            raise ValueError(f"_retreat: back_to must be 'door' or 'carry', got {back_to!r}")
         last = len(phases) - 1
         skip = ("push", "release", "sweep", "rise") if phases[last] == "rise" \
             else ("push", "release")
@@ -527,14 +550,6 @@ class LoadPlanner:
                        np.full(len(keep), params.open_width_m),
                        ("start",) + ("retreat",) * (len(keep) - 1), p)
         return plan.then(back)
-
-
-def approach_frame(approach_W: np.ndarray, closing_W: np.ndarray) -> RotationMatrix:
-    """The tool frame with z along ``approach_W`` and x along ``closing_W`` made
-    perpendicular to it."""
-    x = closing_W - (closing_W @ approach_W) * approach_W
-    x /= np.linalg.norm(x)
-    return RotationMatrix(np.column_stack([x, np.cross(approach_W, x), approach_W]))
 
 
 def _sweeping_approach(drum: DrumAxis, params: LoadParams) -> np.ndarray:

@@ -144,14 +144,23 @@ def solve_arm_ik(
     return ToolIkResult(plant.GetPositionsFromArray(arm, best), True)
 
 
+def tool_rotation(approach_W: np.ndarray, closing_W: np.ndarray) -> RotationMatrix:
+    """R_WT with z = ``approach_W`` (a unit vector), x = ``closing_W`` made ⟂ to it, y = z × x.
+
+    Raises:
+        ValueError: ``closing_W`` is (nearly) parallel to ``approach_W``.
+    """
+    x = closing_W - (closing_W @ approach_W) * approach_W
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("tool_rotation: the closing axis is parallel to the approach")
+    x = x / np.linalg.norm(x)
+    return RotationMatrix(np.column_stack([x, np.cross(approach_W, x), approach_W]))
+
+
 def _tool_rotation(approach_W: np.ndarray, closing_W: np.ndarray, seed_x_W: np.ndarray
                    ) -> RotationMatrix:
-    """R_WT with z = approach, x = closing ⟂ z (sign nearest ``seed_x_W``), y = z × x."""
-    z = approach_W / np.linalg.norm(approach_W)
-    x = closing_W - (closing_W @ z) * z
-    if np.linalg.norm(x) < 1e-9:
-        raise ValueError("solve_tool_ik: closing_axis_W is parallel to approach_W")
-    x = x / np.linalg.norm(x)
-    if x @ seed_x_W < 0:
-        x = -x
-    return RotationMatrix(np.column_stack([x, np.cross(z, x), z]))
+    """`tool_rotation` of the normalised approach, x's sign nearest ``seed_x_W``."""
+    R = tool_rotation(approach_W / np.linalg.norm(approach_W), closing_W).matrix()
+    if R[:, 0] @ seed_x_W < 0:
+        R = np.column_stack([-R[:, 0], -R[:, 1], R[:, 2]])
+    return RotationMatrix(R)

@@ -16,7 +16,7 @@ from systems.planning.load_plan import (
     LoadPlanner,
     cylindrical_arc,
 )
-from systems.planning.tool_path import ToolTarget
+from systems.planning.tool_path import ArmPlanResult, ToolTarget
 from systems.planning.transit import plan_transit
 
 DOWN = grasp_rotation(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
@@ -146,6 +146,54 @@ def test_the_retreat_leaves_from_the_axis_not_back_along_the_sweeps_low_path(set
     in_drum = retreat[retreat[:, 0] < 0.0]
     assert len(in_drum) > 0
     assert np.all(np.abs(in_drum[:, 2]) < 0.01), "inside the drum the retreat keeps to the axis"
+
+
+def tool_path_W(planner, plan, t0, t1, dt=0.05):
+    """The tool centre along the executed trajectory from t0 to t1, every ``dt``."""
+    out = []
+    for t in np.arange(t0, t1, dt):
+        planner.plant.SetPositions(planner.context, planner.full(
+            plan.arm_trajectory.value(t).ravel()))
+        out.append(planner.tcp.CalcPoseInWorld(planner.context).translation())
+    return np.array(out)
+
+
+def test_the_retreat_ends_above_the_door_and_the_way_home_keeps_off_the_basket(setup):
+    """Back along the whole carry the retreat ended 8 cm over the basket's rim, and the
+    transit home swept over its corner: seed 2001's hand towel, dragged onto that corner in
+    the carry, was knocked off the outside. Now it goes back up in front of the door to the
+    carry's height, where the carry's arc ended, and home from there."""
+    planner, plan, floor = setup["planner"], setup["plan"], setup["floor"]
+    phases = np.array(plan.phase_of_knot)
+    carry = plan.tool_points_W[phases == "to_drum"]
+    retreat_end = plan.tool_points_W[phases == "retreat"][-1]
+    np.testing.assert_allclose(retreat_end[:2], carry[-1][:2], atol=1e-3)
+    assert retreat_end[2] == pytest.approx(carry[:, 2].max(), abs=1e-3)
+    path = tool_path_W(planner, plan, plan.phase_times("release")[0], plan.duration_s)
+    # the basket's opening is 0.55 m x 0.40 m about its floor's centre
+    off = np.abs(path[:, :2] - floor[:2]) - np.array([0.275, 0.20])
+    assert np.all(off.max(axis=1) > 0.05), "the hand never comes back over the basket"
+    np.testing.assert_allclose(plan.q_knots[-1], setup["q_home"], atol=1e-9)
+
+
+def test_where_no_way_home_plans_from_the_door_the_retreat_reverses_the_whole_carry(
+        setup, monkeypatch):
+    planner, params, floor = setup["planner"], setup["params"], setup["floor"]
+    original = LoadPlanner._home_and_check
+
+    def only_from_above_the_basket(self, plan, load_params, q_end):
+        if np.linalg.norm(plan.tool_points_W[-1][:2] - floor[:2]) > 0.2:
+            return ArmPlanResult(None, "no way home from here (test)")
+        return original(self, plan, load_params, q_end)
+
+    monkeypatch.setattr(LoadPlanner, "_home_and_check", only_from_above_the_basket)
+    result = planner.plan_load(setup["q_home"], floor + np.array([0.08, 0.05, 0.08]), DOWN,
+                               params.basket_pick, setup["drum"])
+    assert result.success, result.reason
+    phases = np.array(result.plan.phase_of_knot)
+    carry_start = result.plan.tool_points_W[list(phases).index("to_drum") - 1]
+    np.testing.assert_allclose(result.plan.tool_points_W[phases == "retreat"][-1],
+                               carry_start, atol=1e-9)
 
 
 def test_where_the_rise_does_not_plan_the_retreat_goes_back_along_the_sweep(setup, monkeypatch):
