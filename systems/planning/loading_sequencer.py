@@ -111,7 +111,10 @@ class LoadingParams:
     start_s: float = 0.3
     settle_s: float = 1.5
     max_attempts: int = 8
-    max_corrections: int = 2  # per attempt
+    # per attempt; the paper corrects until the garment is in (§4: "the recovery modules
+    # ensured the completion of the loading"); in a full drum two tuck-ins left 1 % of a
+    # garment out in two of the benchmark's five episodes (README, "Three corrections")
+    max_corrections: int = 3
     max_candidates: int = 5
     # a floor pick's approach leans this far from vertical, away from the arm's base; each
     # lean is tried in turn until one plans (near the base only a vertical one reaches)

@@ -135,7 +135,8 @@ def test_an_item_outside_the_drum_is_partial_and_corrected_up_to_the_limit(world
                                200.0)
     first = status.attempts[0]
     assert first.outcome == "partial", status
-    assert [k.kind for k in first.corrections] == ["drum", "drum"], status  # at most 2
+    limit = world["params"].max_corrections
+    assert [k.kind for k in first.corrections] == ["drum"] * limit, status  # then no more
     assert all(k.executed for k in first.corrections), [k.reason for k in first.corrections]
 
 
