@@ -453,6 +453,12 @@ TABLE_DROP_LAYER_GAP_M = 0.008
 
 
 _RELAX_STEPS = 10
+# A settled pile whose particles still move at this median speed has not come to rest but
+# blown up: its layout tangled (layers passed through each other as it relaxed), and the
+# stretch, bending and self-collision constraints fight the tangle at every step. Free fall
+# from the highest release (8 cm) reaches 1.25 m/s; a pile at rest moves at millimetres per
+# second (README, Cloth: "A drop that blows up is drawn again").
+_BLOWN_UP_MEDIAN_SPEED_M_S = 1.0
 
 
 def relax_layout(model: ClothModel, state: ClothState, params: ClothParams,
@@ -470,6 +476,23 @@ def relax_layout(model: ClothModel, state: ClothState, params: ClothParams,
     return replace(state, step_count=0, time_s=0.0)
 
 
+def _settle(model: ClothModel, state: ClothState, params: ClothParams, colliders: Colliders,
+            X_WS: np.ndarray, settle_s: float, dt: float) -> ClothState:
+    """A released layout relaxed (`relax_layout`) and simulated for ``settle_s``; with
+    ``settle_s`` = 0 the layout as it is, in the air."""
+    if settle_s > 0:
+        state = relax_layout(model, state, params, colliders, X_WS, dt)
+    for _ in range(round(settle_s / dt)):
+        state = step(model, state, params, colliders, X_WS, dt).state
+    return replace(state, step_count=0, time_s=0.0)
+
+
+def _blown_up(state: ClothState) -> bool:
+    """Whether the particles' median speed says the pile blew up instead of settling."""
+    speed = np.linalg.norm(state.velocities, axis=1)
+    return bool(np.median(speed) >= _BLOWN_UP_MEDIAN_SPEED_M_S)
+
+
 def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: np.ndarray,
                   surface_z_m: float, center_xy_m: Sequence[float], seed: int = 0,
                   spread_m: float = 0.1, max_folds: int = 2,
@@ -485,16 +508,18 @@ def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: n
     lines near its middle (`fold_layout`); buckled twice (`buckle_layout`: compressed to
     65–90 % along a random direction, then along a crossing one, wavelengths 6–16 cm); a
     random yaw; tilted by up to ±0.15 rad so that it does not land flat; released 2–8 cm
-    above whatever lies below it, shifted by up to ``spread_m`` each way. A draw whose
-    layout would start inside a collider is drawn again (up to 6 times). With
-    ``settle_s`` > 0 the layout first relaxes in place (`relax_layout`). The default solver
-    parameters keep layers ``TABLE_DROP_LAYER_GAP_M`` apart.
+    above whatever lies below it, shifted by up to ``spread_m`` each way. With
+    ``settle_s`` > 0 the layout first relaxes in place (`relax_layout`) and then falls for
+    ``settle_s``. A draw whose layout would start inside a collider, or whose pile after
+    ``settle_s`` has blown up (median particle speed ≥ ``_BLOWN_UP_MEDIAN_SPEED_M_S``: a
+    tangled layout), is drawn again, up to 6 draws in all. The default solver parameters
+    keep layers ``TABLE_DROP_LAYER_GAP_M`` apart.
 
     Ground truth: ``garment_names``, ``collar_indices`` (every polo's collar particles),
     per garment ``folds``, ``yaw_rad``, ``compression`` (the two factors), ``center_xy_m``.
 
     Raises:
-        ValueError: bad arguments, or no draw clear of the colliders.
+        ValueError: bad arguments, or no draw clear of the colliders that settles.
     """
     if not garments:
         raise ValueError("drop_on_table needs at least one garment")
@@ -546,17 +571,16 @@ def drop_on_table(garments: Sequence[GarmentSpec], colliders: Colliders, X_WS: n
             record["yaw_rad"][g] = yaw
             record["compression"][g] = factors
             record["center_xy_m"][g] = shift
-        if signed_distance(colliders, X_WS, positions).min() > float(model.thickness.max()):
+        if signed_distance(colliders, X_WS, positions).min() <= float(model.thickness.max()):
+            continue
+        state = _settle(model, ClothState.at_rest(model, positions), params, colliders, X_WS,
+                        settle_s, dt)
+        if not _blown_up(state):
             break
     else:
         raise ValueError(f"drop_on_table: no layout of {', '.join(model.garment_names)} "
-                         f"(seed {seed}) clear of the colliders in {_TABLE_DROP_ATTEMPTS} draws")
-    state = ClothState.at_rest(model, positions)
-    if settle_s > 0:
-        state = relax_layout(model, state, params, colliders, X_WS, dt)
-    for _ in range(round(settle_s / dt)):
-        state = step(model, state, params, colliders, X_WS, dt).state
-    state = replace(state, step_count=0, time_s=0.0)
+                         f"(seed {seed}) clear of the colliders that settles in "
+                         f"{_TABLE_DROP_ATTEMPTS} draws")
     gt = {"garment_names": model.garment_names, "collar_indices": collar_indices(model),
           "drop_order": order, **record}
     return Scene(model, state, params, gt)

@@ -224,15 +224,25 @@ def view_model(views, tmp_path_factory):
     return save_model(tmp_path_factory.mktemp("model") / "collar.npz", model)
 
 
-def test_selector_collar_method_on_a_rendered_polo(views, view_model):
+def test_selector_collar_method_on_a_rendered_polo(views, view_model, tmp_path):
     """The selector's collar method is the detector's answer in the world frame: the same
     grasp pixels in the same order, each back-projected through X_WC onto the rendered
-    cloth. (Whether the detector finds the collar is the benchmark's figure; on synthetic
-    scenes, `tests/systems/collar/test_detector.py`.)"""
+    cloth. The model is marked as trained on cloth masks, as the station's is (`laundry
+    train collars --cloth-mask`), so the selector segments the cloth and the detector's
+    windows and grasp points lie on it; without a mask a window's most wrinkled pixel can
+    be the table's edge or the arm's base (seen on a nearly flat drop). (Whether the
+    detector finds the collar is the benchmark's figure; on synthetic scenes,
+    `tests/systems/collar/test_detector.py`.)"""
+    from systems.collar import save_model
+    from systems.collar.cloth_mask import segment_cloth
+
+    model = load_model(view_model)
+    masked = save_model(tmp_path / "masked.npz",
+                        replace(model, info={**model.info, "cloth_mask": True}))
     image, _ = views[5]  # held out
     k = image.intrinsics
     dut = GraspSelector(CameraInfo(k.width, k.height, k.fx, k.fy, k.cx, k.cy), "collar",
-                        collar_model_path=view_model)
+                        collar_model_path=masked)
     context = dut.CreateDefaultContext()
     colour = ImageRgba8U(k.width, k.height)
     colour.mutable_data[:, :, :3] = image.rgb
@@ -247,8 +257,9 @@ def test_selector_collar_method_on_a_rendered_polo(views, view_model):
     assert result.status == STATUS_OK and result.method == "collar"
     scores = [c.score for c in result.candidates]
     assert scores == sorted(scores, reverse=True)
-    detections = CollarDetector(load_model(view_model)).detect(
-        image.rgb, image.depth.astype(np.float64))
+    cloth_mask = segment_cloth(image.rgb, image.depth, k, image.X_WC).mask
+    detections = CollarDetector(model).detect(image.rgb, image.depth.astype(np.float64),
+                                              mask=cloth_mask)
     assert [c.pixel_rc for c in result.candidates] == [d.grasp_px for d in detections]
     cloth = image.scene.state.positions
     for c in result.candidates:

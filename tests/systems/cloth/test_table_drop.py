@@ -70,3 +70,47 @@ def test_pile_in_drop_order():
     assert scene.ground_truth["drop_order"] == [1, 0]
     with pytest.raises(ValueError, match="drop_order"):
         drop_on_table(garments, colliders, X_WS, TABLE_TOP_Z, (0.0, 0.0), drop_order=(0, 0))
+
+
+def test_a_drop_that_blows_up_is_drawn_again(monkeypatch):
+    """A settled pile whose particles still move at metres per second (a tangled layout the
+    constraints fight) is not returned: the next draw of the same seed's generator is, and
+    with every draw blown up the drop says so."""
+    from systems.cloth import scenes
+
+    colliders, X_WS = build(floor() + table())
+    towel = [GARMENTS["hand_towel"]]
+    first = drop_on_table(towel, colliders, X_WS, TABLE_TOP_Z, (0.0, 0.0), seed=2,
+                          settle_s=0.05)
+    calls = []
+
+    def blown_up_once(state):
+        calls.append(state)
+        return len(calls) == 1
+
+    monkeypatch.setattr(scenes, "_blown_up", blown_up_once)
+    second = drop_on_table(towel, colliders, X_WS, TABLE_TOP_Z, (0.0, 0.0), seed=2,
+                           settle_s=0.05)
+    assert len(calls) == 2
+    np.testing.assert_array_equal(calls[0].positions, first.state.positions)
+    assert not np.allclose(second.state.positions, first.state.positions)
+    monkeypatch.setattr(scenes, "_blown_up", lambda state: True)
+    with pytest.raises(ValueError, match="that settles in 6 draws"):
+        drop_on_table(towel, colliders, X_WS, TABLE_TOP_Z, (0.0, 0.0), seed=2, settle_s=0.05)
+
+
+def test_blown_up_is_the_median_speed():
+    from systems.cloth.scenes import _BLOWN_UP_MEDIAN_SPEED_M_S, _blown_up
+    from systems.cloth.state import ClothState
+
+    model_state = drop_on_table([GARMENTS["hand_towel"]], *build(floor() + table()),
+                                TABLE_TOP_Z, (0.0, 0.0), seed=0, settle_s=0.0).state
+    n = len(model_state.positions)
+    v = np.zeros((n, 3))
+    v[: n // 2 + 1, 0] = _BLOWN_UP_MEDIAN_SPEED_M_S  # just over half the particles
+    assert _blown_up(ClothState(model_state.positions, v, model_state.rest_length,
+                                model_state.rest_angle))
+    v[: n // 2 - 1, 0] = 10.0 * _BLOWN_UP_MEDIAN_SPEED_M_S  # a few fast ones: not the median
+    v[n // 2 - 1:, 0] = 0.001
+    assert not _blown_up(ClothState(model_state.positions, v, model_state.rest_length,
+                                    model_state.rest_angle))
