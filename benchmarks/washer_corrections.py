@@ -3,8 +3,10 @@ a garment hanging out over the door's lower rim (scenario ``inspect_door_rim``, 
 ``door_rim``), each kind of the washer's garment pool × seeds (the seed draws the garment's
 pose). The whole diagram inspects the drum, corrects up to ``max_corrections`` times
 (`diagrams.washer_loading.run_drum_correction`), and the cloth's ground truth scores the
-end: the share of scenes that end with the garment in the drum. Each row keeps where the
-garment ended (``after_end``: `diagrams.washer_loading.Washer.garment_ends`).
+end: the share of scenes that end with the garment in the drum, and beside it the scenes
+whose first correction had it all inside as it released (the fingers leaving can drag it
+out again). Each row keeps where the garment ended (``after_end``:
+`diagrams.washer_loading.Washer.garment_ends`) and its share inside at each release.
 
     .venv/bin/python benchmarks/washer_corrections.py --seeds 2
 
@@ -43,6 +45,8 @@ def main() -> None:
                          "corrections_planned": len(attempt.corrections),
                          "corrections_executed": sum(c.executed for c in attempt.corrections),
                          "reasons": [c.reason for c in attempt.corrections if c.reason],
+                         "share_inside_at_releases": [e[0]["share_inside"]
+                                                      for e in run["release_ends"]],
                          "sim_time_s": run["sim_time_s"], "wall_time_s": run["wall_time_s"],
                          "after_end": run["after_ends"][0]})
             print(json.dumps(rows[-1])[:300], flush=True)
@@ -51,6 +55,9 @@ def main() -> None:
     figures = {
         "scenes": len(rows), "partly_out_before": len(out_before), "in_drum_after": len(fixed),
         "fixed_rate": round(len(fixed) / len(out_before), 4) if out_before else None,
+        "inside_at_first_release": sum(bool(r["share_inside_at_releases"])
+                                       and r["share_inside_at_releases"][0] == 1.0
+                                       for r in out_before),
         "ends": {s: sum(r["after"] == s for r in rows) for s in sorted({r["after"]
                                                                         for r in rows})},
         "detected_partial": sum(r["outcome"] == "partial" for r in rows),

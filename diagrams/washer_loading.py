@@ -271,7 +271,9 @@ def run_drum_correction(scenario: Scenario) -> dict:
     the drum and starts an attempt at the inspection (`LoadingSequencer.inspect_now`), and
     the task runs until done or ``simulation_duration``. Returns the garments' ground-truth
     states (``before``, at the inspection, and ``after``) and where they were
-    (``before_ends``, ``after_ends``: `Washer.garment_ends`), the attempt and the times."""
+    (``before_ends``, ``after_ends``: `Washer.garment_ends`; ``release_ends``: per
+    correction, at the last poll of its release, before the fingers leave), the attempt
+    and the times."""
     wall_start = time.perf_counter()
     references = empty_references(scenario)
     diagram, systems = build_washer_loading(scenario)
@@ -297,13 +299,22 @@ def run_drum_correction(scenario: Scenario) -> dict:
         status = sequencer.GetOutputPort("status").Eval(seq_context)
     before = ends()
     sequencer.inspect_now(seq_context)
+    released: list[list[dict]] = []  # per correction, where the garments lay as it released
+    was_releasing = False
     while status.mode != "done" and context.get_time() < scenario.simulation_duration:
         simulator.AdvanceTo(context.get_time() + POLL_S)
         status = sequencer.GetOutputPort("status").Eval(seq_context)
+        releasing = status.mode == "execute" and status.phase == "release"
+        if releasing and was_releasing:
+            released[-1] = ends()
+        elif releasing:
+            released.append(ends())
+        was_releasing = releasing
     after = ends()
     return {"before": [e["state"] for e in before], "after": [e["state"] for e in after],
-            "before_ends": before, "after_ends": after, "attempt": status.attempts[0],
-            "end_reason": status.reason, "sim_time_s": round(context.get_time(), 3),
+            "before_ends": before, "after_ends": after, "release_ends": released,
+            "attempt": status.attempts[0], "end_reason": status.reason,
+            "sim_time_s": round(context.get_time(), 3),
             "wall_time_s": round(time.perf_counter() - wall_start, 3)}
 
 
