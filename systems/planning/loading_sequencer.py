@@ -113,7 +113,8 @@ class LoadingParams:
     max_attempts: int = 8
     # per attempt; the paper corrects until the garment is in (§4: "the recovery modules
     # ensured the completion of the loading"); in a full drum two tuck-ins left 1 % of a
-    # garment out in two of the benchmark's five episodes (README, "Three corrections")
+    # garment out in two of the benchmark's five episodes, and a third did not bring it in
+    # either (README, "Rerun with up to three corrections per attempt")
     max_corrections: int = 3
     max_candidates: int = 5
     # a floor pick's approach leans this far from vertical, away from the arm's base; each
