@@ -224,7 +224,18 @@ def view_model(views, tmp_path_factory):
     return save_model(tmp_path_factory.mktemp("model") / "collar.npz", model)
 
 
-def test_selector_collar_method_on_a_rendered_polo(views, view_model, tmp_path):
+@pytest.fixture(scope="module")
+def masked_model(view_model, tmp_path_factory):
+    """``view_model`` marked as trained on cloth masks, as the station's is (`laundry train
+    collars --cloth-mask`): the selector and `perceive collar` then segment the cloth."""
+    from systems.collar import save_model
+
+    model = load_model(view_model)
+    return save_model(tmp_path_factory.mktemp("masked") / "masked.npz",
+                      replace(model, info={**model.info, "cloth_mask": True}))
+
+
+def test_selector_collar_method_on_a_rendered_polo(views, masked_model):
     """The selector's collar method is the detector's answer in the world frame: the same
     grasp pixels in the same order, each back-projected through X_WC onto the rendered
     cloth. The model is marked as trained on cloth masks, as the station's is (`laundry
@@ -233,16 +244,12 @@ def test_selector_collar_method_on_a_rendered_polo(views, view_model, tmp_path):
     be the table's edge or the arm's base (seen on a nearly flat drop). (Whether the
     detector finds the collar is the benchmark's figure; on synthetic scenes,
     `tests/systems/collar/test_detector.py`.)"""
-    from systems.collar import save_model
     from systems.collar.cloth_mask import segment_cloth
 
-    model = load_model(view_model)
-    masked = save_model(tmp_path / "masked.npz",
-                        replace(model, info={**model.info, "cloth_mask": True}))
     image, _ = views[5]  # held out
     k = image.intrinsics
     dut = GraspSelector(CameraInfo(k.width, k.height, k.fx, k.fy, k.cx, k.cy), "collar",
-                        collar_model_path=masked)
+                        collar_model_path=masked_model)
     context = dut.CreateDefaultContext()
     colour = ImageRgba8U(k.width, k.height)
     colour.mutable_data[:, :, :3] = image.rgb
@@ -258,8 +265,8 @@ def test_selector_collar_method_on_a_rendered_polo(views, view_model, tmp_path):
     scores = [c.score for c in result.candidates]
     assert scores == sorted(scores, reverse=True)
     cloth_mask = segment_cloth(image.rgb, image.depth, k, image.X_WC).mask
-    detections = CollarDetector(model).detect(image.rgb, image.depth.astype(np.float64),
-                                              mask=cloth_mask)
+    detections = CollarDetector(load_model(masked_model)).detect(
+        image.rgb, image.depth.astype(np.float64), mask=cloth_mask)
     assert [c.pixel_rc for c in result.candidates] == [d.grasp_px for d in detections]
     cloth = image.scene.state.positions
     for c in result.candidates:
@@ -316,16 +323,12 @@ def test_perceive_collar_writes_result_json(views, view_model, tmp_path):
         perceive_collar(view_model, rgb_path, depth_path, out, intrinsics_text="525,525")
 
 
-def test_perceive_collar_segments_the_cloth_for_a_mask_model(views, view_model, tmp_path):
+def test_perceive_collar_segments_the_cloth_for_a_mask_model(views, masked_model, tmp_path):
     """A model trained on cloth masks gets the cloth segmented from the table (no --mask):
     every grasp lies on the segmented cloth, and a bare table gives no_collar with the
     segmentation's reason in the notes."""
-    from systems.collar import save_model
     from systems.collar.cloth_mask import segment_cloth
 
-    model = load_model(view_model)
-    masked = save_model(tmp_path / "masked.npz",
-                        replace(model, info={**model.info, "cloth_mask": True}))
     image, _ = views[5]
     k = image.intrinsics
     X = RigidTransform(image.X_WC)
@@ -336,7 +339,7 @@ def test_perceive_collar_segments_the_cloth_for_a_mask_model(views, view_model, 
     cv2.imwrite(str(rgb_path), cv2.cvtColor(image.rgb, cv2.COLOR_RGB2BGR))
     cv2.imwrite(str(depth_path), mm)
     intrinsics = f"{k.fx},{k.fy},{k.cx},{k.cy}"
-    record = perceive_collar(masked, rgb_path, depth_path, tmp_path / "out",
+    record = perceive_collar(masked_model, rgb_path, depth_path, tmp_path / "out",
                              intrinsics_text=intrinsics, camera_pose_text=pose)
     cloth = segment_cloth(image.rgb, mm / 1000.0, k, image.X_WC).mask
     assert record["grasps"], record["reason"]
@@ -344,7 +347,7 @@ def test_perceive_collar_segments_the_cloth_for_a_mask_model(views, view_model, 
         assert cloth[tuple(g["grasp_px"])]
     cv2.imwrite(str(rgb_path), np.full_like(image.rgb, 200)[..., ::-1])
     cv2.imwrite(str(depth_path), np.full_like(mm, round(1000 * np.nanmedian(image.depth))))
-    bare = perceive_collar(masked, rgb_path, depth_path, tmp_path / "bare",
+    bare = perceive_collar(masked_model, rgb_path, depth_path, tmp_path / "bare",
                            intrinsics_text=intrinsics, camera_pose_text=pose)
     assert bare["status"] == "no_collar"
     assert any(n.startswith("cloth segmentation: no") for n in bare["notes"])
